@@ -8,6 +8,11 @@ add_executable(test_can_protocol ${_unit}/test_can_protocol.cpp ${_unit}/test_ca
 target_link_libraries(test_can_protocol PRIVATE insole_protocol_host insole_warnings GTest::gtest_main)
 gtest_discover_tests(test_can_protocol PROPERTIES LABELS unit)
 
+# Serial link framing (serial_link.hpp): codecs, every decoder error class, resync.
+add_executable(test_serial_link ${_unit}/test_serial_link.cpp)
+target_link_libraries(test_serial_link PRIVATE insole_protocol insole_warnings GTest::gtest_main)
+gtest_discover_tests(test_serial_link PROPERTIES LABELS unit)
+
 if(NOT INSOLE_PYTHON)
   set(INSOLE_PYTHON ${PROJECT_SOURCE_DIR}/build/venv/bin/python)
 endif()
