@@ -16,7 +16,7 @@ target_include_directories(insole_mpu9250 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/mpu
 target_link_libraries(insole_mpu9250 PUBLIC insole_hal PRIVATE insole_warnings insole_hal_flags)
 
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
-  add_library(insole_hal_linux STATIC linux/src/socketcan.cpp linux/src/clock.cpp)
+  add_library(insole_hal_linux STATIC linux/src/socketcan.cpp linux/src/clock.cpp linux/src/serial_port.cpp)
   target_include_directories(insole_hal_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
   target_link_libraries(insole_hal_linux PUBLIC insole_hal PRIVATE insole_warnings insole_hal_flags)
 endif()

@@ -33,6 +33,12 @@ if(CMAKE_CROSSCOMPILING)
   target_link_libraries(insole_fw_qemu_replay PRIVATE insole_app_common insole_board_stm32f405 insole_board_ld_qemu
       insole_board_semihosting insole_warnings)
   insole_firmware_image(insole_fw_qemu_replay)
+
+  # Streaming variant: the same semihosted input, raw frames + pose as serial-link records on USART1.
+  add_executable(insole_fw_qemu_stream src/main_qemu_stream.cpp)
+  target_link_libraries(insole_fw_qemu_stream PRIVATE insole_app_common insole_board_stm32f405 insole_board_ld_qemu
+      insole_board_semihosting insole_protocol insole_warnings)
+  insole_firmware_image(insole_fw_qemu_stream)
 elseif(NOT INSOLE_CORE_ONLY)
   add_subdirectory(host)
 endif()

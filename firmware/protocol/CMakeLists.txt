@@ -2,7 +2,7 @@
 # the C++ tables in include/insole/protocol/can.hpp are checked against it by tests/py/test_can_dbc.py.
 
 # Freestanding core (runs on the board): no heap, no exceptions, no RTTI, no I/O.
-add_library(insole_protocol STATIC src/can.cpp src/streamer.cpp src/serial_link.cpp)
+add_library(insole_protocol STATIC src/can.cpp src/streamer.cpp src/serial_link.cpp src/board_link.cpp)
 target_include_directories(insole_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(insole_protocol PUBLIC insole_nav PRIVATE insole_warnings)
 target_compile_options(insole_protocol PRIVATE

@@ -20,5 +20,6 @@ add_executable(insole
   cmd_calibrate.cpp
 )
 include(${CMAKE_CURRENT_SOURCE_DIR}/lcm_tests.cmake)  # LCM/CAN harness: sources, liblcm, tests
+include(${CMAKE_CURRENT_SOURCE_DIR}/serial.cmake)     # serial link: record, live --serial, tests
 target_link_libraries(insole PRIVATE insole_cli insole_config_json insole_recording insole_synth insole_world insole_nav
   insole_warnings)

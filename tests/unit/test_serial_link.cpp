@@ -348,3 +348,96 @@ TEST(SerialLink, DecoderThroughput) {
     std::printf("decoder throughput: %.1f MB/s, %.0f raw records/s (%zu bytes in %.4f s)\n", s.size() / sec / 1e6,
                 5000 / sec, s.size(), sec);
 }
+
+// ---- board side --------------------------------------------------------------------------
+#include "insole/protocol/board_link.hpp"
+
+namespace {
+
+std::vector<std::uint8_t> command_bytes(sl::StreamMode m, std::uint16_t seq) {
+    std::vector<std::uint8_t> out(sl::kMaxEncoded + 1);
+    out[0] = 0;  // the host's leading delimiter
+    sl::CommandRecord c;
+    c.mode = m;
+    out.resize(1 + sl::frame(sl::RecordType::Command, seq, c, out.data() + 1, out.size() - 1));
+    return out;
+}
+
+// Drains the board's queue through a host decoder; returns the acks.
+std::vector<sl::AckRecord> drain_acks(sl::BoardLink& b, sl::Decoder& host, std::size_t* raws = nullptr) {
+    std::vector<sl::AckRecord> acks;
+    while (b.pending() > 0) {
+        if (host.feed(b.pop()) != Event::Record) continue;
+        if (host.record().type == static_cast<std::uint8_t>(sl::RecordType::Ack)) {
+            sl::AckRecord a;
+            EXPECT_TRUE(sl::decode(host.record().payload, host.record().size, a));
+            acks.push_back(a);
+        } else if (raws && host.record().type == static_cast<std::uint8_t>(sl::RecordType::Raw)) {
+            ++*raws;
+        }
+    }
+    return acks;
+}
+
+}  // namespace
+
+TEST(BoardLink, CommandSelectsTheStreamAndIsAcked) {
+    sl::BoardLink b;
+    sl::Decoder host;
+    EXPECT_FALSE(b.send_raw(sample_raw(0)));  // Off until a command
+    for (std::uint8_t x : command_bytes(sl::StreamMode::Raw, 77)) b.on_rx(x);
+    auto acks = drain_acks(b, host);
+    ASSERT_EQ(acks.size(), 1u);
+    EXPECT_EQ(acks[0].command_seq, 77);
+    EXPECT_EQ(acks[0].status, sl::AckStatus::Ok);
+    EXPECT_EQ(acks[0].mode, sl::StreamMode::Raw);
+    EXPECT_TRUE(b.send_raw(sample_raw(1)));
+    EXPECT_FALSE(b.send_pose(sl::PoseRecord{}));  // raw only
+    std::size_t raws = 0;
+    drain_acks(b, host, &raws);
+    EXPECT_EQ(raws, 1u);
+    EXPECT_EQ(b.counters().commands_ok, 1u);
+}
+
+TEST(BoardLink, CommandWithBadCrcIsNaked) {
+    sl::BoardLink b;
+    sl::Decoder host;
+    auto cmd = command_bytes(sl::StreamMode::Both, 5);
+    cmd[3] ^= 0x01;  // a payload/CRC byte, COBS still valid
+    for (std::uint8_t x : cmd) b.on_rx(x);
+    auto acks = drain_acks(b, host);
+    ASSERT_EQ(acks.size(), 1u);
+    EXPECT_EQ(acks[0].status, sl::AckStatus::BadCrc);
+    EXPECT_EQ(acks[0].command_seq, 0xFFFF);
+    EXPECT_EQ(acks[0].mode, sl::StreamMode::Off);  // the mode did not change
+    EXPECT_EQ(b.counters().commands_bad, 1u);
+    // An out-of-range mode is NAKed as unknown.
+    for (std::uint8_t x : command_bytes(static_cast<sl::StreamMode>(9), 6)) b.on_rx(x);
+    acks = drain_acks(b, host);
+    ASSERT_EQ(acks.size(), 1u);
+    EXPECT_EQ(acks[0].status, sl::AckStatus::UnknownCommand);
+    EXPECT_EQ(acks[0].command_seq, 6);
+}
+
+TEST(BoardLink, FullQueueDropsWholeRecordsAndHealthReportsThem) {
+    sl::BoardLink b(sl::StreamMode::Both);
+    std::size_t queued = 0;
+    for (std::uint32_t k = 0; k < 40; ++k) queued += b.send_raw(sample_raw(k)) ? 1 : 0;
+    EXPECT_EQ(queued, sl::BoardLink::kQueueBytes / 192);  // 21 records of 192 bytes fit
+    EXPECT_EQ(b.counters().dropped, 40 - queued);
+    sl::Decoder host;
+    std::size_t raws = 0;
+    drain_acks(b, host, &raws);
+    EXPECT_EQ(raws, queued);
+    ASSERT_TRUE(b.send_raw(sample_raw(40)));  // the gap is visible to the host
+    ASSERT_TRUE(b.send_health(sl::HealthRecord{}));
+    sl::HealthRecord h;
+    bool got = false;
+    while (b.pending() > 0)
+        if (host.feed(b.pop()) == Event::Record && host.record().type == static_cast<std::uint8_t>(sl::RecordType::Health))
+            got = sl::decode(host.record().payload, host.record().size, h);
+    ASSERT_TRUE(got);
+    EXPECT_EQ(h.link_dropped, 40 - queued);
+    EXPECT_EQ(h.raw_sent, queued + 1);
+    EXPECT_EQ(host.counters().seq_gaps, 40 - queued);
+}

@@ -1,7 +1,7 @@
 # STM32F405 board support: startup + vector table, linker script, clock tree, SysTick, IWDG, and
 # the semihosting I/O of the QEMU (netduinoplus2) replay variant. CPU flags: flags.cmake (applied
 # to the whole cross build by tools/cmake/arm-none-eabi.cmake).
-add_library(insole_board_stm32f405 STATIC src/clock.cpp)
+add_library(insole_board_stm32f405 STATIC src/clock.cpp src/usart.cpp)
 target_include_directories(insole_board_stm32f405 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(insole_board_stm32f405 PRIVATE insole_warnings)
 target_compile_options(insole_board_stm32f405 PRIVATE -Wconversion -Wsign-conversion)

@@ -214,6 +214,7 @@ void encode(const HealthRecord& r, std::uint8_t* out) {
     w.u32(r.nav_dropped);
     w.u8(r.mode);
     w.u8(r.imu_alive);
+    w.u8(r.flags);
 }
 bool decode(const std::uint8_t* in, std::size_t n, HealthRecord& r) {
     if (n != kHealthPayload) return false;
@@ -227,6 +228,7 @@ bool decode(const std::uint8_t* in, std::size_t n, HealthRecord& r) {
     r.nav_dropped = d.u32();
     r.mode = d.u8();
     r.imu_alive = d.u8();
+    r.flags = d.u8();
     return true;
 }
 

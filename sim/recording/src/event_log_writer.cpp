@@ -32,6 +32,12 @@ void EventLogWriter::write(const std::string& channel, std::int64_t timestamp_us
     ++next_number_;
 }
 
+void EventLogWriter::flush() {
+    if (!out_.is_open()) return;
+    out_.flush();
+    check("flush");
+}
+
 void EventLogWriter::close() {
     if (!out_.is_open()) return;
     out_.flush();

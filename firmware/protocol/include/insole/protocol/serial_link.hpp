@@ -86,8 +86,12 @@ struct HealthRecord {
     std::uint32_t nav_dropped = 0;     // non-finite inputs + time reversals
     std::uint8_t mode = 0;             // current StreamMode
     std::uint8_t imu_alive = 0;
+    std::uint8_t flags = 0;            // kHealth*
 };
-inline constexpr std::size_t kHealthPayload = 7 * 4 + 2;  // 30
+inline constexpr std::size_t kHealthPayload = 7 * 4 + 3;  // 31
+// The board's source has ended (the QEMU replay image at the end of its file; never set by the
+// heel board). The host answers with an Off command and finishes.
+inline constexpr std::uint8_t kHealthEndOfStream = 1u << 0;
 
 enum class StreamMode : std::uint8_t { Off = 0, Raw = 1, Pose = 2, Both = 3 };
 

@@ -58,6 +58,7 @@ public:
     void write(const std::string& channel, std::int64_t timestamp_us, const std::uint8_t* data,
                std::size_t size);
     void close();  // flushes and checks; also done (without throwing) by the destructor
+    void flush();  // hands everything written so far to the OS (the file is valid up to here)
 
     const std::string& path() const { return path_; }
 

@@ -110,6 +110,7 @@ public:
     void write(const insole::imu_sample_t& sample);
     void write(const insole::raw_frame_t& frame);  // INSOLE_RAW, timestamp t_us
     void close() { log_.close(); }
+    void flush() { log_.flush(); }  // the file is a valid recording up to the last write
 
 private:
     template <typename T> void put(const std::string& channel, std::int64_t timestamp_us, const T& msg);

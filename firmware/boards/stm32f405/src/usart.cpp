@@ -1,0 +1,66 @@
+// USART (RM0090 section 30) and its GPIO alternate function (section 8).
+#include "board/usart.hpp"
+
+#include "board/board.hpp"
+#include "board/stm32f405_regs.hpp"
+#include "board/usart_regs.hpp"
+
+namespace board {
+namespace {
+using namespace reg;
+
+void pin_af(std::uint32_t port, unsigned pin, std::uint32_t af) {
+    const std::uint32_t base = gpio::port(port);
+    at(base + gpio::MODER) = (at(base + gpio::MODER) & ~(0x3u << (2 * pin))) | (gpio::MODE_AF << (2 * pin));
+    at(base + gpio::OSPEEDR) |= 0x3u << (2 * pin);  // very high speed
+    const std::uint32_t afr = pin < 8 ? gpio::AFRL : gpio::AFRH;
+    const unsigned sh = 4 * (pin % 8);
+    at(base + afr) = (at(base + afr) & ~(0xFu << sh)) | (af << sh);
+}
+}  // namespace
+
+std::uint32_t apb2_hz() { return sysclk_hz() == kSysclkHz ? kSysclkHz / 2 : sysclk_hz(); }
+std::uint32_t apb1_hz() { return sysclk_hz() == kSysclkHz ? kSysclkHz / 4 : sysclk_hz(); }
+
+void Usart::init(UsartPort port, std::uint32_t baud, std::uint32_t pclk_hz) {
+    at(rcc::AHB1ENR) |= rcc::AHB1ENR_GPIOA;
+    if (port == UsartPort::Usart1) {
+        base_ = usart::USART1;
+        at(rcc::APB2ENR) |= usart::APB2ENR_USART1;
+        pin_af(0, 9, usart::kAf7);
+        pin_af(0, 10, usart::kAf7);
+    } else {
+        base_ = usart::USART2;
+        at(rcc::APB1ENR) |= usart::APB1ENR_USART2;
+        pin_af(0, 2, usart::kAf7);
+        pin_af(0, 3, usart::kAf7);
+    }
+    // Oversampling by 16: BRR = f_pclk / baud (mantissa in [15:4], fraction in [3:0]), rounded.
+    const std::uint32_t brr = (pclk_hz + baud / 2) / baud;
+    actual_baud_ = brr ? pclk_hz / brr : 0;
+    at(base_ + usart::CR1) = 0;
+    at(base_ + usart::BRR) = brr;
+    at(base_ + usart::CR2) = 0;  // 1 stop bit
+    at(base_ + usart::CR3) = 0;  // no flow control, no DMA
+    at(base_ + usart::CR1) = usart::CR1_UE | usart::CR1_TE | usart::CR1_RE;  // 8 data bits, no parity
+}
+
+bool Usart::tx_ready() const { return (at(base_ + usart::SR) & usart::SR_TXE) != 0; }
+
+void Usart::put(std::uint8_t b) { at(base_ + usart::DR) = b; }
+
+bool Usart::get(std::uint8_t& b) {
+    const std::uint32_t sr = at(base_ + usart::SR);
+    if (sr & (usart::SR_ORE | usart::SR_FE | usart::SR_NF | usart::SR_PE)) ++rx_errors_;  // cleared by the DR read
+    if (!(sr & usart::SR_RXNE)) {
+        if (sr & usart::SR_ORE) {
+            const std::uint32_t discard = at(base_ + usart::DR);  // SR then DR read clears ORE
+            (void)discard;
+        }
+        return false;
+    }
+    b = static_cast<std::uint8_t>(at(base_ + usart::DR));
+    return true;
+}
+
+}  // namespace board

@@ -1,0 +1,226 @@
+#include "serial_host.hpp"
+
+#include "cli.hpp"
+
+#include "insole/nav/config.hpp"
+#include "insole/recording/recording.hpp"
+#include "insole/world/board.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstring>
+#include <cstdio>
+#include <thread>
+
+namespace insole::app {
+namespace {
+
+double now_s() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+constexpr double kCommandRetryS = 0.5;
+
+}  // namespace
+
+sl::StreamMode parse_stream_mode(const std::string& s) {
+    if (s == "raw") return sl::StreamMode::Raw;
+    if (s == "pose") return sl::StreamMode::Pose;
+    if (s == "both") return sl::StreamMode::Both;
+    throw cli::UsageError("--stream must be raw, pose or both, not '" + s + "'");
+}
+
+const char* stream_mode_name(sl::StreamMode m) {
+    switch (m) {
+        case sl::StreamMode::Off: return "off";
+        case sl::StreamMode::Raw: return "raw";
+        case sl::StreamMode::Pose: return "pose";
+        case sl::StreamMode::Both: return "both";
+    }
+    return "?";
+}
+
+SerialHost::SerialHost(SerialOptions opt) : opt_(std::move(opt)), pending_mode_(opt_.mode) {
+    nak_probe_pending_ = opt_.check_nak;
+}
+
+bool SerialHost::connect(const volatile std::sig_atomic_t* stop) {
+    const double t0 = now_s();
+    bool said = false;
+    for (;;) {
+        if (port_.open(opt_.device, opt_.baud)) break;
+        error_ = port_.error();
+        if (!said) {
+            char wait[64] = " (Ctrl-C to stop)";
+            if (opt_.max_wait_s > 0) std::snprintf(wait, sizeof(wait), " (up to %g s)", opt_.max_wait_s);
+            std::fprintf(stderr, "%s: %s; waiting for the device%s\n", opt_.tool.c_str(), error_.c_str(), wait);
+            said = true;
+        }
+        if ((stop && *stop) || (opt_.max_wait_s > 0 && now_s() - t0 > opt_.max_wait_s)) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    if (counts_.link_losses > 0) {
+        ++counts_.reconnects;
+        std::fprintf(stderr, "%s: %s is back after %.1f s, resuming\n", opt_.tool.c_str(), opt_.device.c_str(),
+                     now_s() - t0);
+    }
+    dec_.reset(false);  // whatever was half-received belongs to the old connection
+    acked_ = false;
+    last_cmd_s_ = -1e9;
+    return true;
+}
+
+void SerialHost::send_command(sl::StreamMode m, bool broken_crc) {
+    std::uint8_t buf[sl::kMaxEncoded + 1];
+    buf[0] = 0;  // leading delimiter: the board resyncs before the command
+    sl::CommandRecord c;
+    c.mode = m;
+    pending_seq_ = cmd_seq_++;
+    std::size_t n = 1 + sl::frame(sl::RecordType::Command, pending_seq_, c, buf + 1, sizeof(buf) - 1);
+    if (broken_crc) buf[n - 2] ^= 0x5A;  // the last CRC byte (never 0 after COBS: 0x5A^x may be 0)
+    if (broken_crc && buf[n - 2] == 0) buf[n - 2] = 0x01;
+    ++counts_.commands_sent;
+    last_cmd_s_ = now_s();
+    if (!port_.write(buf, n, 200))
+        std::fprintf(stderr, "%s: %s: could not send the stream command\n", opt_.tool.c_str(), opt_.device.c_str());
+}
+
+bool SerialHost::poll(int timeout_ms, const Handler& h) {
+    if (!acked_ && now_s() - last_cmd_s_ > kCommandRetryS) {
+        if (nak_probe_pending_) send_command(pending_mode_, true);
+        else send_command(pending_mode_, false);
+    }
+    std::uint8_t buf[4096];
+    const hal::linux_serial::ReadResult r = port_.read(buf, sizeof(buf), timeout_ms);
+    if (r.status == hal::linux_serial::ReadStatus::Closed || r.status == hal::linux_serial::ReadStatus::Error) {
+        ++counts_.link_losses;
+        error_ = opt_.device + (r.status == hal::linux_serial::ReadStatus::Closed
+                                    ? ": device closed (EOF/EIO: unplugged or the other end exited)"
+                                    : ": read failed: " + std::string(std::strerror(port_.errno_value())));
+        port_.close();
+        return false;
+    }
+    for (std::size_t i = 0; i < r.n; ++i) {
+        const sl::Decoder::Event e = dec_.feed(buf[i]);
+        if (e == sl::Decoder::Event::Record) on_record(dec_.record(), h);
+    }
+    return true;
+}
+
+void SerialHost::on_record(const sl::DecodedRecord& r, const Handler& h) {
+    switch (static_cast<sl::RecordType>(r.type)) {
+        case sl::RecordType::Raw: ++counts_.raw; break;
+        case sl::RecordType::Pose: ++counts_.pose; break;
+        case sl::RecordType::Step: ++counts_.step; break;
+        case sl::RecordType::Health: {
+            ++counts_.health;
+            if (sl::decode(r.payload, r.size, counts_.last_health)) {
+                counts_.have_health = true;
+                if (counts_.last_health.flags & sl::kHealthEndOfStream) counts_.end_of_stream = true;
+            }
+            break;
+        }
+        case sl::RecordType::Ack: {
+            sl::AckRecord a;
+            if (!sl::decode(r.payload, r.size, a)) break;
+            if (a.status == sl::AckStatus::Ok) {
+                ++counts_.acks;
+                if (a.command_seq == pending_seq_ && a.mode == pending_mode_) acked_ = true;
+            } else {
+                ++counts_.naks;
+                if (nak_probe_pending_ && a.status == sl::AckStatus::BadCrc) {
+                    counts_.nak_seen = true;
+                    nak_probe_pending_ = false;
+                    std::fprintf(stderr, "%s: the board NAKed the command with the broken CRC (status %u), as it must\n",
+                                 opt_.tool.c_str(), static_cast<unsigned>(a.status));
+                }
+                last_cmd_s_ = -1e9;  // resend now
+            }
+            break;
+        }
+        case sl::RecordType::Command: break;  // our own echo on a loopback: ignore
+    }
+    h(r);
+}
+
+void SerialHost::stop_stream(int timeout_ms) {
+    if (!port_.is_open()) return;
+    pending_mode_ = sl::StreamMode::Off;
+    acked_ = false;
+    last_cmd_s_ = -1e9;
+    const double t0 = now_s();
+    while (!acked_ && now_s() - t0 < timeout_ms * 1e-3) {
+        if (!poll(50, [](const sl::DecodedRecord&) {})) return;
+    }
+}
+
+insole::raw_frame_t SerialHost::to_raw_frame(const sl::RawRecord& r) {
+    if (!have_first_) {
+        have_first_ = true;
+        t0_ = r.t_us;
+        f0_ = r.frame;
+    } else {
+        if (r.t_us < last_t32_ && last_t32_ - r.t_us > 0x80000000u) t_hi_ += std::int64_t{1} << 32;
+        if (r.frame < last_f32_ && last_f32_ - r.frame > 0x80000000u) f_hi_ += std::int64_t{1} << 32;
+    }
+    last_t32_ = r.t_us;
+    last_f32_ = r.frame;
+    insole::raw_frame_t m{};
+    m.t_us = t_hi_ + r.t_us - t0_;
+    m.frame = f_hi_ + r.frame - f0_;
+    for (int i = 0; i < sl::kImus; ++i) {
+        const sl::RawImu& s = r.imu[i];
+        for (int a = 0; a < 3; ++a) {
+            m.accel[i][a] = s.accel[a];
+            m.gyro[i][a] = s.gyro[a];
+            m.mag[i][a] = s.mag[a];
+        }
+        m.mag_status[i] = static_cast<std::int8_t>(((s.st1 & sl::kSt1Drdy) ? 1 : 0) | ((s.st2 & sl::kSt2Hofl) ? 2 : 0));
+        m.imu_status[i] = static_cast<std::int8_t>((r.alive >> i) & 1);
+    }
+    return m;
+}
+
+std::string SerialHost::counters_text() const {
+    const sl::DecoderCounters& c = dec_.counters();
+    char b[512];
+    std::snprintf(b, sizeof(b),
+                  "link errors %llu (CRC %llu, COBS %llu, short %llu, bad length %llu, unknown type %llu, oversize %llu), "
+                  "sequence gaps %llu, board dropped %u",
+                  static_cast<unsigned long long>(c.errors()), static_cast<unsigned long long>(c.crc_errors),
+                  static_cast<unsigned long long>(c.cobs_errors), static_cast<unsigned long long>(c.short_records),
+                  static_cast<unsigned long long>(c.bad_length), static_cast<unsigned long long>(c.unknown_type),
+                  static_cast<unsigned long long>(c.oversize), static_cast<unsigned long long>(c.seq_gaps),
+                  counts_.last_health.link_dropped);
+    return b;
+}
+
+insole::recording_info_t serial_recording_info(const std::string& board_name, const SerialOptions& opt) {
+    const world::Board board = world::load_board(board_name);
+    const nav::SensorNoise filter;
+    const nlohmann::json j = {
+        {"generator", "insole record"},
+        {"device", opt.device},
+        {"baud", opt.baud},
+        {"stream", stream_mode_name(opt.mode)},
+        {"board_file", board.source},
+        {"board", world::board_info_json(board)},
+        // As `insole sim`: the navigator's own process-noise defaults.
+        {"noise",
+         {{"gyro_noise_rad_s", filter.gyro_noise_rad_s},
+          {"accel_noise_m_s2", filter.accel_noise_m_s2},
+          {"gyro_bias_rw_rad_s2", filter.gyro_bias_rw_rad_s2},
+          {"accel_bias_rw_m_s3", filter.accel_bias_rw_m_s3}}},
+        {"time_source", "board clock (serial link raw records), t_us and frame from the first frame captured"}};
+    insole::recording_info_t info;
+    info.format = recording::kRecordingFormat;
+    info.dataset = "serial/" + board.name;
+    info.source = "insole record --serial " + opt.device + " --baud " + std::to_string(opt.baud) + " --board " +
+                  board.name;
+    info.nominal_rate_hz = 400.0;
+    info.json = j.dump();
+    return info;
+}
+
+}  // namespace insole::app
