@@ -14,6 +14,7 @@
 #include "insole/protocol/serial_link.hpp"
 #include "insole/recording/recording.hpp"
 #include "insole/world/board.hpp"
+#include "insole/world/raw_frame.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -85,19 +86,7 @@ std::vector<sl::RawRecord> load_raw(const std::string& path, double seconds,
     while (r.next(rec)) {
         if (rec.kind != insole::recording::Record::Kind::Raw) continue;
         if (seconds > 0 && static_cast<double>(rec.raw.t_us) * 1e-6 > seconds) break;
-        insole::nav::RawArrayFrame f;
-        f.t_us = rec.raw.t_us;
-        f.frame = rec.raw.frame;
-        for (int i = 0; i < 8; ++i) {
-            for (int a = 0; a < 3; ++a) {
-                f.accel_lsb[i][a] = rec.raw.accel[i][a];
-                f.gyro_lsb[i][a] = rec.raw.gyro[i][a];
-                f.mag_lsb[i][a] = rec.raw.mag[i][a];
-            }
-            f.mag_status[i] = static_cast<std::uint8_t>(rec.raw.mag_status[i]);
-            f.imu_status[i] = static_cast<std::uint8_t>(rec.raw.imu_status[i]);
-        }
-        out.push_back(insole::app::to_link_record(f));
+        out.push_back(insole::app::to_link_record(insole::world::to_nav_frame(rec.raw)));
     }
     if (out.empty()) die(path + ": no INSOLE_RAW frames");
     return out;
