@@ -7,6 +7,7 @@
 #include "lcm_publisher.hpp"
 #include "nav_sample.hpp"
 #include "replay_driver.hpp"
+#include "serial_host.hpp"
 
 #include "insole/nav/navigator.hpp"
 #include "insole/protocol/channels.hpp"
@@ -28,6 +29,7 @@ namespace {
 
 const char kHelp[] = R"(usage: insole live [--lcm URL] [--duration S] [--rate HZ] [--config PARAMS.json]
                    [--pose-hz HZ]
+       insole live --serial DEV [--baud N] [--board NAME] [--forward-pose] [--max-wait S] [--lcm URL] ...
 
 Run the navigator on samples arriving on LCM and publish its outputs on the same bus:
   in:  INSOLE_INFO (recording_info_t: the first one sets the nominal rate, the recording's noise
@@ -44,6 +46,16 @@ Messages that do not decode are counted and skipped. Ends after --duration secon
   --rate HZ        nominal sample rate when no INSOLE_INFO came first (default 400)
   --config FILE    parameter overrides, applied last (see 'insole config --dump')
   --pose-hz HZ     decimate INSOLE_POSE to this rate on the sample clock (default: every output)
+
+With --serial the input is the board's serial link instead of LCM (README "Board-to-host serial
+link"): the board streams raw frames, fused with --board (default insole_v1) and navigated here,
+or with --forward-pose its own pose / step / health records, republished as INSOLE_POSE /
+INSOLE_STEP / INSOLE_HEALTH (the board's pose carries no covariance: cov_diag is 0). An unplugged
+device is reopened every 200 ms (--max-wait S gives up after S s; default: until Ctrl-C).
+  --serial DEV     tty of the board; --baud N line rate (default 921600)
+  --board NAME     board description for the fusion of raw frames (sim/boards, or a path)
+  --forward-pose   forward the board's pose instead of navigating its raw frames
+  --max-wait S     stop when DEV stays away for S seconds
 )";
 
 volatile std::sig_atomic_t g_stop = 0;
@@ -78,12 +90,25 @@ public:
     }
 
     void on_raw(const lcm::ReceiveBuffer* rb, const std::string&) {
-        ++raw_msgs_;
         insole::raw_frame_t m;
         if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) < 0) {
+            ++raw_msgs_;
             ++malformed_;
             return;
         }
+        on_raw_frame(m);
+    }
+
+    // The recording info of a serial source (no INSOLE_INFO on the bus then).
+    void set_info(const insole::recording_info_t& m) {
+        info_ = m;
+        have_info_ = true;
+        fusion_.set_info(m.json);
+    }
+    LcmPublisher& publisher() { return pub_; }
+
+    void on_raw_frame(const insole::raw_frame_t& m) {
+        ++raw_msgs_;
         nav::ImuSample<double> s;
         try {
             if (!fusion_.fuse(m, s)) {
@@ -139,12 +164,158 @@ private:
                   outputs_ = 0;
 };
 
+// The board's own pose / step / health records -> the LCM messages `insole replay --lcm` sends.
+class PoseForwarder {
+public:
+    explicit PoseForwarder(LcmPublisher& pub) : pub_(pub) {}
+    void on_record(const sl::DecodedRecord& r, SerialHost& host) {
+        if (r.type == static_cast<std::uint8_t>(sl::RecordType::Pose)) {
+            sl::PoseRecord p;
+            if (!sl::decode(r.payload, r.size, p)) return;
+            nav::NavOutput<double> o;
+            o.t_us = unwrap(p.t_us);
+            for (int i = 0; i < 3; ++i) {
+                o.pos[i] = p.pos[i];
+                o.vel[i] = p.vel[i];
+                o.euler[i] = p.euler[i];
+            }
+            o.q = Eigen::AngleAxisd(o.euler[2], Eigen::Vector3d::UnitZ()) *
+                  Eigen::AngleAxisd(o.euler[1], Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(o.euler[0], Eigen::Vector3d::UnitX());
+            if (have_pos_) distance_ += std::hypot(o.pos[0] - last_pos_[0], o.pos[1] - last_pos_[1]);
+            last_pos_ = o.pos;
+            have_pos_ = true;
+            o.distance = distance_;
+            o.stance = p.flags & sl::kPoseStance;
+            o.qsf = p.flags & sl::kPoseQsf;
+            o.mode = (p.flags & sl::kPoseNavigating) ? nav::NavMode::Navigating : nav::NavMode::Aligning;
+            o.step_count = p.steps;
+            last_ = o;
+            pub_.publish_pose(to_pose_msg(o));
+            ++poses_;
+        } else if (r.type == static_cast<std::uint8_t>(sl::RecordType::Step)) {
+            sl::StepRecord st;
+            if (!sl::decode(r.payload, r.size, st)) return;
+            nav::StepEvent<double> e;
+            e.t_us = unwrap(st.t_us);
+            e.index = st.index;
+            for (int i = 0; i < 3; ++i) e.dp[i] = st.dp[i];
+            e.dyaw = st.dyaw;
+            pub_.publish_step(to_step_msg(e));
+        } else if (r.type == static_cast<std::uint8_t>(sl::RecordType::Health)) {
+            sl::HealthRecord h;
+            if (!sl::decode(r.payload, r.size, h)) return;
+            nav::HealthCounters c;
+            c.zupt_updates = h.nav_zupts;
+            c.nonfinite_inputs_dropped = h.nav_dropped;
+            pub_.publish_health(to_health_msg(unwrap(h.t_us), c, last_.mode, h.imu_alive, 0));
+        }
+        (void)host;
+    }
+    void summary(double wall_s, const SerialHost& host) const {
+        std::fprintf(stderr,
+                     "insole live: %.1f s: forwarded %llu board poses from %s; %s; published %s; steps %u, final "
+                     "position N %.3f E %.3f D %.3f m\n",
+                     wall_s, static_cast<unsigned long long>(poses_), "the serial link", host.counters_text().c_str(),
+                     pub_.summary().c_str(), last_.step_count, last_.pos[0], last_.pos[1], last_.pos[2]);
+    }
+
+private:
+    // Pose times are the board clock's low 32 bits; counted from the first record here.
+    std::int64_t unwrap(std::uint32_t t) {
+        if (!have_t_) {
+            have_t_ = true;
+            t0_ = t;
+        } else if (t < last_t_ && last_t_ - t > 0x80000000u) {
+            hi_ += std::int64_t{1} << 32;
+        }
+        last_t_ = t;
+        return hi_ + t - t0_;
+    }
+
+    LcmPublisher& pub_;
+    nav::NavOutput<double> last_{};
+    nav::Vec3<double> last_pos_ = nav::Vec3<double>::Zero();
+    bool have_pos_ = false, have_t_ = false;
+    double distance_ = 0.0;
+    std::uint32_t last_t_ = 0;
+    std::int64_t t0_ = 0, hi_ = 0;
+    std::uint64_t poses_ = 0;
+};
+
+int run_live_serial(const cli::ParsedArgs& args, Live& live, double duration) {
+    SerialOptions so;
+    so.tool = "insole live";
+    so.device = args.required("--serial");
+    const std::uint64_t baud = args.count("--baud", 921600);
+    if (baud > 4000000 || !hal::linux_serial::SerialPort::supported_baud(static_cast<unsigned>(baud)))
+        throw cli::UsageError("--baud " + std::to_string(baud) + " is not a termios rate (e.g. 115200, 921600)");
+    so.baud = static_cast<unsigned>(baud);
+    const bool forward = args.flag("--forward-pose");
+    so.mode = forward ? sl::StreamMode::Pose : sl::StreamMode::Raw;
+    so.max_wait_s = args.number("--max-wait", 0.0);
+    if (so.max_wait_s < 0.0) throw cli::UsageError("--max-wait must be >= 0 (0: until Ctrl-C)");
+    if (!forward) live.set_info(serial_recording_info(args.value("--board").value_or("insole_v1"), so));
+    SerialHost host(so);
+    PoseForwarder fwd(live.publisher());
+
+    g_stop = 0;
+    std::signal(SIGINT, on_sigint);
+    std::signal(SIGTERM, on_sigint);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    const auto on_record = [&](const sl::DecodedRecord& r) {
+        if (forward) {
+            fwd.on_record(r, host);
+        } else if (r.type == static_cast<std::uint8_t>(sl::RecordType::Raw)) {
+            sl::RawRecord raw;
+            if (sl::decode(r.payload, r.size, raw)) live.on_raw_frame(host.to_raw_frame(raw));
+        }
+    };
+    std::string end = "stopped (signal)";
+    if (host.connect(&g_stop)) {
+        std::fprintf(stderr, "insole live: reading %s (%s)\n", so.device.c_str(),
+                     forward ? "forwarding the board's pose" : "navigating its raw frames");
+        while (!g_stop) {
+            if (duration > 0.0 && elapsed() >= duration) {
+                end = "--duration reached";
+                break;
+            }
+            if (!host.poll(50, on_record)) {
+                std::fprintf(stderr, "insole live: %s\n", host.error().c_str());
+                if (!host.connect(&g_stop)) {
+                    end = g_stop ? "stopped (signal)" : "the device did not come back within --max-wait";
+                    break;
+                }
+            }
+            if (host.counts().end_of_stream) {
+                end = "the board reported the end of its stream";
+                break;
+            }
+        }
+        host.stop_stream(500);
+    } else {
+        end = "the device did not appear: " + host.error();
+    }
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (forward) fwd.summary(elapsed(), host);
+    else {
+        std::fprintf(stderr, "insole live: serial %s: %llu raw records; %s\n", so.device.c_str(),
+                     static_cast<unsigned long long>(host.counts().raw), host.counters_text().c_str());
+        live.summary(elapsed());
+    }
+    std::fprintf(stderr, "insole live: %s\n", end.c_str());
+    return cli::kExitOk;
+}
+
 }  // namespace
 
 int run_live(const Args& argv_in) {
     const Args argv = normalize_lcm_option(argv_in);
     const cli::ParsedArgs args = cli::parse_args(
-        argv, {{"--lcm", true}, {"--duration", true}, {"--rate", true}, {"--config", true}, {"--pose-hz", true}});
+        argv, {{"--lcm", true}, {"--duration", true}, {"--rate", true}, {"--config", true}, {"--pose-hz", true},
+               {"--serial", true}, {"--baud", true}, {"--board", true}, {"--forward-pose", false}, {"--max-wait", true}});
     if (args.help) {
         std::fputs(kHelp, stdout);
         return cli::kExitOk;
@@ -165,6 +336,10 @@ int run_live(const Args& argv_in) {
 
     auto lc = open_lcm(url);
     Live live(*lc, opt, rate, args.value("--config"));
+    if (args.value("--serial")) return run_live_serial(args, live, duration);
+    for (const char* o : {"--baud", "--board", "--max-wait"})
+        if (args.value(o)) throw cli::UsageError(std::string(o) + " needs --serial");
+    if (args.flag("--forward-pose")) throw cli::UsageError("--forward-pose needs --serial");
     lc->subscribe(protocol::channel::kInfo, &Live::on_info, &live);
     lc->subscribe(protocol::channel::kImu, &Live::on_imu, &live);
     lc->subscribe(protocol::channel::kRaw, &Live::on_raw, &live);

@@ -24,6 +24,7 @@ void BoardLink::ack(std::uint16_t seq, AckStatus status) {
     a.command_seq = seq;
     a.status = status;
     a.mode = mode_;
+    push(nullptr, 0, true);  // a delimiter first: a host that just connected is in step for the ack
     send(RecordType::Ack, a);
 }
 
