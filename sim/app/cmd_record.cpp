@@ -141,12 +141,13 @@ int run_record(const Args& argv) {
     const SerialCounts& c = host.counts();
     std::fprintf(stderr,
                  "insole record: wrote %s: %llu raw frames (%.2f s of data); %s; records: pose %llu, step %llu, "
-                 "health %llu, ack %llu, nak %llu; link lost %llu times, reconnected %llu; %s\n",
+                 "health %llu, ack %llu, nak %llu; link lost %llu times (%llu records cut), reconnected %llu; %s\n",
                  out_path.c_str(), static_cast<unsigned long long>(written), static_cast<double>(last_t_us) * 1e-6,
                  host.counters_text().c_str(), static_cast<unsigned long long>(c.pose),
                  static_cast<unsigned long long>(c.step), static_cast<unsigned long long>(c.health),
                  static_cast<unsigned long long>(c.acks), static_cast<unsigned long long>(c.naks),
-                 static_cast<unsigned long long>(c.link_losses), static_cast<unsigned long long>(c.reconnects),
+                 static_cast<unsigned long long>(c.link_losses), static_cast<unsigned long long>(c.partial_at_loss),
+                 static_cast<unsigned long long>(c.reconnects),
                  end_reason.c_str());
     if (opt.check_nak && !c.nak_seen) {
         std::fprintf(stderr, "insole record: error: --check-nak: the board never NAKed the command with a broken CRC\n");

@@ -8,3 +8,13 @@ target_sources(insole PRIVATE
 add_executable(insole_link_tool ${CMAKE_CURRENT_LIST_DIR}/link_tool.cpp)
 target_link_libraries(insole_link_tool PRIVATE insole_app_common insole_protocol insole_recording insole_world
   util insole_warnings)
+
+# Link faults on a pty pair (host only): corrupted bytes, unknown record types, a cut, a replug.
+if(NOT INSOLE_PYTHON)
+  set(INSOLE_PYTHON ${PROJECT_SOURCE_DIR}/build/venv/bin/python)
+endif()
+add_test(NAME py_test_serial_link
+  COMMAND ${INSOLE_PYTHON} -m pytest -q -rs -s -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/py/test_serial_link.py
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(py_test_serial_link PROPERTIES LABELS unit TIMEOUT 300
+  ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LINK_TOOL=$<TARGET_FILE:insole_link_tool>")

@@ -98,6 +98,10 @@ bool SerialHost::poll(int timeout_ms, const Handler& h) {
         error_ = opt_.device + (r.status == hal::linux_serial::ReadStatus::Closed
                                     ? ": device closed (EOF/EIO: unplugged or the other end exited)"
                                     : ": read failed: " + std::string(std::strerror(port_.errno_value())));
+        if (dec_.partial_bytes() > 0) {
+            ++counts_.partial_at_loss;
+            error_ += "; a record cut after " + std::to_string(dec_.partial_bytes()) + " bytes was discarded";
+        }
         port_.close();
         return false;
     }

@@ -31,7 +31,7 @@ struct SerialOptions {
 // Counts of the host side (the decoder's are in decoder().counters()).
 struct SerialCounts {
     std::uint64_t raw = 0, pose = 0, step = 0, health = 0, acks = 0, naks = 0, commands_sent = 0;
-    std::uint64_t reconnects = 0, link_losses = 0;
+    std::uint64_t reconnects = 0, link_losses = 0, partial_at_loss = 0;  // records cut by a link loss
     bool nak_seen = false;          // --check-nak: the board NAKed the broken command
     bool end_of_stream = false;     // the board said its source ended
     sl::HealthRecord last_health{};  // the board's own counters

@@ -189,6 +189,8 @@ public:
     Event feed(std::uint8_t byte);
     const DecodedRecord& record() const { return rec_; }
     const DecoderCounters& counters() const { return c_; }
+    // Bytes of the record being received (0 between records).
+    std::size_t partial_bytes() const { return overflow_ ? 0 : len_; }
     // Forget the partial record and the sequence history (after a reconnect); counters are kept.
     void reset(bool synced = false);
 
