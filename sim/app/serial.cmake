@@ -18,3 +18,14 @@ add_test(NAME py_test_serial_link
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(py_test_serial_link PROPERTIES LABELS unit TIMEOUT 300
   ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LINK_TOOL=$<TARGET_FILE:insole_link_tool>")
+
+# End to end against the emulated board: QEMU netduinoplus2 streams over -serial pty, `insole
+# record` captures it, the capture replays to the source trajectory (label qemu).
+find_program(INSOLE_QEMU_ARM qemu-system-arm)
+if(INSOLE_QEMU_ARM)
+  add_test(NAME qemu_serial_stream
+    COMMAND ${INSOLE_PYTHON} ${PROJECT_SOURCE_DIR}/tests/qemu/run_serial_stream.py
+      --insole $<TARGET_FILE:insole> --tool $<TARGET_FILE:insole_link_tool> --qemu ${INSOLE_QEMU_ARM}
+      --work ${CMAKE_CURRENT_BINARY_DIR}/qemu_serial --seconds 12)
+  set_tests_properties(qemu_serial_stream PROPERTIES LABELS qemu TIMEOUT 600)
+endif()

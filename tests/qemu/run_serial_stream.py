@@ -1,0 +1,133 @@
+#!/usr/bin/env python3
+"""End-to-end test of the board-to-host serial link against the emulated board.
+
+The QEMU streaming image (netduinoplus2, insole_fw_qemu_stream) reads the first SECONDS of a
+simulated walk through semihosting and streams it as framed records on USART1, which QEMU connects
+to a host pty (-serial pty). `insole record --serial PTY --check-nak --stream both` captures it:
+the board must NAK the deliberately broken first command, then stream raw frames + its own pose.
+The captured recording must replay to the same trajectory as the source recording (row for row;
+the largest difference is printed and must be 0 within 1e-9 m), and the board must report no drop.
+
+  run_serial_stream.py --insole BIN --tool insole_link_tool [--build-dir DIR] [--work DIR] [--seconds 12]
+"""
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SRC = os.path.abspath(os.path.join(HERE, '..', '..'))
+
+
+def fail(msg):
+    print('run_serial_stream: FAIL: ' + msg, file=sys.stderr)
+    sys.exit(1)
+
+
+def read_csv(path):
+    with open(path) as f:
+        lines = f.read().splitlines()
+    return lines[0], [list(map(float, l.split(','))) for l in lines[1:]]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--insole', required=True)
+    ap.add_argument('--tool', required=True)
+    ap.add_argument('--build-dir', default=os.path.join(SRC, 'build', 'stm32f405'))
+    ap.add_argument('--work', default=None)
+    ap.add_argument('--seconds', type=float, default=12.0)
+    ap.add_argument('--qemu', default='qemu-system-arm')
+    a = ap.parse_args()
+    work = a.work or tempfile.mkdtemp()
+    os.makedirs(work, exist_ok=True)
+
+    # The cross image, configured with the preset when the build tree is missing.
+    if not os.path.exists(os.path.join(a.build_dir, 'build.ninja')):
+        if os.path.abspath(a.build_dir) == os.path.join(SRC, 'build', 'stm32f405'):
+            subprocess.run(['cmake', '--preset', 'stm32f405'], cwd=SRC, check=True, stdout=subprocess.DEVNULL)
+        else:
+            subprocess.run(['cmake', '-S', SRC, '-B', a.build_dir, '-G', 'Ninja', '-DCMAKE_BUILD_TYPE=Release',
+                            '-DCMAKE_TOOLCHAIN_FILE=' + os.path.join(SRC, 'tools', 'cmake', 'arm-none-eabi.cmake')],
+                           check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(['cmake', '--build', a.build_dir, '--target', 'insole_fw_qemu_stream'], check=True,
+                   stdout=subprocess.DEVNULL)
+    elf = os.path.join(a.build_dir, 'bin', 'insole_fw_qemu_stream.elf')
+
+    src_rec, src_csv = os.path.join(work, 'walk.rec'), os.path.join(work, 'walk.csv')
+    subprocess.run([a.insole, 'sim', os.path.join(HERE, 'walk20.json'), '-o', src_rec], check=True,
+                   capture_output=True)
+    subprocess.run([a.insole, 'replay', src_rec, '--csv', src_csv], check=True, capture_output=True)
+    subprocess.run([a.tool, 'board-file', src_rec, '-o', os.path.join(work, 'raw.bin'), '--seconds',
+                    str(a.seconds)], check=True)
+
+    qemu = subprocess.Popen([a.qemu, '-M', 'netduinoplus2', '-nographic', '-monitor', 'none', '-serial', 'pty',
+                             '-icount', 'shift=0', '-semihosting-config',
+                             'enable=on,target=native,arg=fw,arg=raw.bin', '-kernel', elf],
+                            cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log, pty = [], []
+    got_pty = threading.Event()
+
+    def reader():
+        for line in qemu.stdout:
+            log.append(line.rstrip())
+            if 'char device redirected to' in line:
+                pty.append(line.split('redirected to')[1].split()[0])
+                got_pty.set()
+
+    threading.Thread(target=reader, daemon=True).start()
+    if not got_pty.wait(30):
+        qemu.kill()
+        fail('QEMU did not report its pty: ' + ' | '.join(log))
+    cap = os.path.join(work, 'capture.rec')
+    t0 = time.time()
+    rec = subprocess.run([a.insole, 'record', '--serial', pty[0], '-o', cap, '--max-wait', '5', '--check-nak',
+                          '--stream', 'both'], capture_output=True, text=True, timeout=600)
+    wall = time.time() - t0
+    try:
+        rc = qemu.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        qemu.kill()
+        fail('QEMU did not exit after the capture')
+    time.sleep(0.2)
+    print('\n'.join(log))
+    print(rec.stderr.strip().splitlines()[-1] if rec.stderr.strip() else '(no output from insole record)')
+    if rec.returncode != 0:
+        fail('insole record exited %d: %s' % (rec.returncode, rec.stderr))
+    if rc != 0:
+        fail('QEMU exited %d (6: the host never stopped the stream)' % rc)
+    summary = rec.stderr.strip().splitlines()[-1]
+    for needle in ['link errors 0 ', 'sequence gaps 0', 'board dropped 0', 'the board reported the end of its stream']:
+        if needle not in summary:
+            fail('expected "%s" in: %s' % (needle, summary))
+    if 'NAKed the command with the broken CRC' not in rec.stderr:
+        fail('the board did not NAK the broken command: ' + rec.stderr)
+    board = [l for l in log if l.startswith('stream: records')]
+    if not board or ' dropped 0 ' not in board[0]:
+        fail('the board reports drops: %s' % board)
+
+    cap_csv = os.path.join(work, 'capture.csv')
+    rp = subprocess.run([a.insole, 'replay', cap, '--csv', cap_csv], capture_output=True, text=True)
+    if rp.returncode != 0:
+        fail('replay of the capture: ' + rp.stderr)
+    h1, src = read_csv(src_csv)
+    h2, got = read_csv(cap_csv)
+    expect = sum(1 for r in src if r[0] <= a.seconds + 1e-9)
+    if h1 != h2 or len(got) != expect:
+        fail('capture has %d rows, expected %d' % (len(got), expect))
+    dmax = max(max(abs(x - y) for x, y in zip(r1[1:4], r2[1:4])) for r1, r2 in zip(src, got))
+    dt = max(abs(r1[0] - r2[0]) for r1, r2 in zip(src, got))
+    size = os.path.getsize(os.path.join(work, 'raw.bin'))
+    print('run_serial_stream: %d raw frames captured from QEMU in %.1f s wall (%.0f frames/s); '
+          'max position difference to the source replay %.3g m, max time difference %.3g s (raw.bin %d bytes)'
+          % (len(got), wall, len(got) / wall, dmax, dt, size))
+    if dmax > 1e-9 or dt > 1e-9:
+        fail('the captured recording does not replay to the source trajectory')
+    print('run_serial_stream: PASS')
+
+
+if __name__ == '__main__':
+    main()
