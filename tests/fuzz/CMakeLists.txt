@@ -11,12 +11,13 @@ find_package(nlohmann_json 3 REQUIRED)
 
 set(_fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR})
 # target -> libraries it needs
-set(INSOLE_FUZZ_TARGETS recording replay_record can_frame candump scenario_json board_json config_json
+set(INSOLE_FUZZ_TARGETS recording replay_record can_frame candump scenario_json board_json config_json serial_link
     CACHE INTERNAL "insole fuzz targets")
 set(_libs_recording insole_recording insole_config_json insole_world)
 set(_libs_replay_record insole_nav)
 set(_libs_can_frame insole_protocol)
 set(_libs_candump insole_protocol_host)
+set(_libs_serial_link insole_protocol)
 set(_libs_scenario_json insole_world)
 set(_libs_board_json insole_world)
 set(_libs_config_json insole_config_json)
