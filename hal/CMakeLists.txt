@@ -20,3 +20,13 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
   target_include_directories(insole_hal_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
   target_link_libraries(insole_hal_linux PUBLIC insole_hal PRIVATE insole_warnings insole_hal_flags)
 endif()
+
+# STM32F4 register-level implementations of the seams (SPI1 + 8 chip selects, bxCAN1, TIM2
+# frame clock, GPIO, IWDG): only in the cross build of a board that has one.
+if(CMAKE_CROSSCOMPILING AND INSOLE_BOARD STREQUAL "stm32f405")
+  add_library(insole_hal_stm32f4 STATIC
+    stm32f4/src/gpio.cpp stm32f4/src/spi.cpp stm32f4/src/bxcan.cpp stm32f4/src/timer.cpp
+    stm32f4/src/iwdg.cpp)
+  target_include_directories(insole_hal_stm32f4 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/stm32f4/include)
+  target_link_libraries(insole_hal_stm32f4 PUBLIC insole_hal PRIVATE insole_warnings insole_hal_flags)
+endif()

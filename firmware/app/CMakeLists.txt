@@ -24,15 +24,28 @@ if(CMAKE_CROSSCOMPILING)
     add_custom_command(TARGET ${target} POST_BUILD ${cmds} VERBATIM)
   endfunction()
 
-  add_executable(insole_fw_heel src/main_board.cpp src/stm32f4_hal.cpp)
+  add_executable(insole_fw_heel src/main_board.cpp)
   target_link_libraries(insole_fw_heel PRIVATE insole_app_common insole_board_stm32f405 insole_board_ld_heel
-      insole_mpu9250 insole_hal insole_warnings)
+      insole_mpu9250 insole_hal_stm32f4 insole_hal insole_protocol insole_warnings)
   insole_firmware_image(insole_fw_heel)
 
   add_executable(insole_fw_qemu_replay src/main_qemu_replay.cpp)
   target_link_libraries(insole_fw_qemu_replay PRIVATE insole_app_common insole_board_stm32f405 insole_board_ld_qemu
-      insole_board_semihosting insole_warnings)
+      insole_board_semihosting insole_protocol insole_hal insole_warnings)
   insole_firmware_image(insole_fw_qemu_replay)
+
+  # The benchmark variant: the same replay with the core's stage hooks compiled in
+  # (INSOLE_NAV_PROFILE=1, firmware/nav/include/insole/nav/profile.hpp), the array fusion timed on
+  # a raw frame made from each record, and the dense predict beside the structured one.
+  # insole_nav_profiled comes first on the link line, so its Navigator is the one linked.
+  add_library(insole_nav_profiled STATIC ${PROJECT_SOURCE_DIR}/firmware/nav/src/navigator.cpp)
+  target_link_libraries(insole_nav_profiled PUBLIC insole_nav)
+  target_compile_definitions(insole_nav_profiled PUBLIC INSOLE_NAV_PROFILE=1)
+  target_compile_options(insole_nav_profiled PRIVATE -fno-exceptions -fno-rtti)
+  add_executable(insole_fw_qemu_bench src/main_qemu_replay.cpp)
+  target_link_libraries(insole_fw_qemu_bench PRIVATE insole_nav_profiled insole_app_common insole_board_stm32f405
+      insole_board_ld_qemu insole_board_semihosting insole_protocol insole_hal insole_warnings)
+  insole_firmware_image(insole_fw_qemu_bench)
 elseif(NOT INSOLE_CORE_ONLY)
   add_subdirectory(host)
 endif()

@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # QEMU replay test: the Cortex-M4 image (netduinoplus2 replay variant) against the host float
 # reference on the same simulated walk. Prints the largest pose difference and the navigator's
-# instructions per frame; fails when a position differs by more than the tolerance.
+# instructions per frame; fails when a position differs by more than the tolerance. With
+# --python, also checks the image's CAN output (candump via semihosting) against the host's with
+# cantools (tests/qemu/check_can.py), and runs the benchmark image (stage hooks compiled in) for
+# the per-stage instruction breakdown and the dense-vs-structured predict.
 #   run_replay.sh --ref BUILD/bin/insole_replay_ref [--source DIR] [--work DIR] [--seconds 60]
-#                 [--build-dir DIR] [--tolerance-m 0.001]
+#                 [--build-dir DIR] [--tolerance-m 0.001] [--python VENV/bin/python]
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 src="$(cd "$here/../.." && pwd)"
-ref="" work="" seconds=60 build="" tol=0.001
+ref="" work="" seconds=60 build="" tol=0.001 python=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --ref) ref="$2"; shift 2 ;;
@@ -16,6 +19,7 @@ while [ $# -gt 0 ]; do
     --seconds) seconds="$2"; shift 2 ;;
     --build-dir) build="$2"; shift 2 ;;
     --tolerance-m) tol="$2"; shift 2 ;;
+    --python) python="$2"; shift 2 ;;
     *) echo "run_replay.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -33,26 +37,55 @@ if [ ! -f "$build/build.ninja" ]; then
       -DCMAKE_TOOLCHAIN_FILE="$src/tools/cmake/arm-none-eabi.cmake" >/dev/null
   fi
 fi
-cmake --build "$build" --target insole_fw_qemu_replay >/dev/null
+cmake --build "$build" --target insole_fw_qemu_replay insole_fw_qemu_bench >/dev/null
 elf="$build/bin/insole_fw_qemu_replay.elf"
 
 "$ref" make -o "$work/imu.bin" --seconds "$seconds"
-"$ref" run "$work/imu.bin" -o "$work/pose_host.bin"
+"$ref" run "$work/imu.bin" -o "$work/pose_host.bin" --candump "$work/can_host.candump"
 
-rm -f "$work/pose_qemu.bin"
-set +e
-(cd "$work" && timeout 600 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
-   -icount shift=0 \
-   -semihosting-config enable=on,target=native,arg=fw,arg=imu.bin,arg=pose_qemu.bin \
-   -kernel "$elf") > "$work/qemu.log" 2>&1
-rc=$?
-set -e
-cat "$work/qemu.log"
-if [ $rc -ne 0 ]; then echo "run_replay.sh: qemu exited with $rc" >&2; exit 1; fi
+# boot IMAGE POSE_OUT CANDUMP_OUT LOG
+boot() {
+  rm -f "$work/$2" "$work/$3"
+  set +e
+  (cd "$work" && timeout 600 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
+     -icount shift=0 \
+     -semihosting-config enable=on,target=native,arg=fw,arg=imu.bin,arg="$2",arg="$3" \
+     -kernel "$1") > "$work/$4" 2>&1
+  local rc=$?
+  set -e
+  cat "$work/$4"
+  if [ $rc -ne 0 ]; then echo "run_replay.sh: qemu ($1) exited with $rc" >&2; exit 1; fi
+}
+boot "$elf" pose_qemu.bin can_qemu.candump qemu.log
 
 # SysTick ticks -> instructions with the image's own calibration loop (2e6 instructions).
 awk '/calib_ticks_per_2M_instructions/ {c=$3}
      /systick_per_frame/ {m=$4; mn=$6; mx=$8}
      END { if (c > 0) printf "instructions per navigator frame: mean %.0f, min %.0f, max %.0f (%.3f SysTick ticks per instruction)\n", m*2e6/c, mn*2e6/c, mx*2e6/c, c/2e6 }' "$work/qemu.log"
 
-"$ref" compare "$work/pose_host.bin" "$work/pose_qemu.bin" --tolerance-m "$tol"
+status=0
+"$ref" compare "$work/pose_host.bin" "$work/pose_qemu.bin" --tolerance-m "$tol" || status=1
+
+if [ -n "$python" ]; then
+  "$python" "$here/check_can.py" --dbc "$src/firmware/protocol/insole.dbc" --host "$work/can_host.candump" \
+    --qemu "$work/can_qemu.candump" --poses "$work/pose_host.bin" || status=1
+
+  # Benchmark image: per-stage instructions per frame (SysTick ticks scaled by its calibration).
+  boot "$build/bin/insole_fw_qemu_bench.elf" pose_bench.bin can_bench.candump bench.log >/dev/null
+  awk 'BEGIN {n=0}
+       /calib_ticks_per_2M_instructions/ {c=$3}
+       /systick_per_frame/ {tot=$4}
+       / stage / {name[n]=$3; mean[n]=$5/1000; max[n]=$7; n++}
+       /predict_dense/ {dn=$4; sm=$6/1000; sx=$8; dm=$10/1000; dx=$12}
+       END { if (c <= 0) exit 1; k = 2e6 / c
+             printf "per-stage instructions per frame (benchmark image, hooks compiled in; mean over all frames, max of one frame):\n"
+             printf "  %-14s %8s %8s\n", "stage", "mean", "max"
+             for (i = 0; i < n; i++) { printf "  %-14s %8.0f %8.0f\n", name[i], mean[i]*k, max[i]*k; if (i > 0) s += mean[i] }
+             printf "  %-14s %8.0f %8s\n", "other", (tot - s)*k, "-"
+             printf "  %-14s %8.0f %8s   (navigator frame, without fusion, hooks included)\n", "total", tot*k, "-"
+             printf "predict on %d frames: structured mean %.0f max %.0f, dense mean %.0f max %.0f instructions: dense/structured %.2f\n", dn, sm*k, sx*k, dm*k, dx*k, (sm > 0 ? dm/sm : 0) }' \
+    "$work/bench.log" || { echo "run_replay.sh: no benchmark figures in $work/bench.log" >&2; status=1; }
+  # The hooks do not change the numerics: the benchmark image's poses equal the replay image's.
+  cmp -s "$work/pose_qemu.bin" "$work/pose_bench.bin" || { echo "run_replay.sh: benchmark image poses differ from the replay image's" >&2; status=1; }
+fi
+exit $status

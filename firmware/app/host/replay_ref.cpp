@@ -2,10 +2,11 @@
 // Navigator<float> on it (the reference), and compares two pose files.
 //
 //   insole_replay_ref make  -o imu.bin [--seconds 60] [--seed 1] | --recording rec.lcm
-//   insole_replay_ref run   imu.bin -o ref_pose.bin
+//   insole_replay_ref run   imu.bin -o ref_pose.bin [--candump ref.candump]
 //   insole_replay_ref compare ref_pose.bin qemu_pose.bin [--tolerance-m 0.001]
 // Exit codes: 0 ok, 1 comparison above tolerance, 2 bad arguments, 3 bad input.
 #include "insole/app/replay_step.hpp"
+#include "insole/protocol/candump.hpp"
 #include "insole/recording/recording.hpp"
 #include "insole/synth/walk.hpp"
 
@@ -15,6 +16,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -24,7 +26,7 @@ using namespace insole::app;
 
 int usage() {
     std::cerr << "usage: insole_replay_ref make -o IMU.bin [--seconds N] [--seed N] [--recording REC.lcm]\n"
-                 "       insole_replay_ref run IMU.bin -o POSE.bin\n"
+                 "       insole_replay_ref run IMU.bin -o POSE.bin [--candump OUT.candump]\n"
                  "       insole_replay_ref compare A.bin B.bin [--tolerance-m M]\n";
     return 2;
 }
@@ -104,11 +106,28 @@ int cmd_make(int argc, char** argv) {
     return 0;
 }
 
+// The board's CAN output on the host: the protocol's own candump writer behind a hal::CanBus.
+class CandumpBus final : public hal::CanBus {
+public:
+    explicit CandumpBus(const std::string& path) : w_(path) {}
+    hal::Status send(const hal::CanFrame& f) override {
+        w_.write(from_hal(f), static_cast<std::int64_t>(f.timestamp_us));
+        return hal::Status::Ok;
+    }
+    hal::Status receive(hal::CanFrame&) override { return hal::Status::WouldBlock; }
+    hal::Status set_filters(const hal::CanFilter*, std::size_t) override { return hal::Status::Ok; }
+    void close() { w_.close(); }
+
+private:
+    insole::protocol::CandumpWriter w_;
+};
+
 int cmd_run(int argc, char** argv) {
-    std::string in, out;
+    std::string in, out, candump;
     for (int i = 0; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "-o" && i + 1 < argc) out = argv[++i];
+        else if (a == "--candump" && i + 1 < argc) candump = argv[++i];
         else if (in.empty()) in = a;
         else return usage();
     }
@@ -120,11 +139,21 @@ int cmd_run(int argc, char** argv) {
     insole::nav::Navigator<float> nav(cfg, static_cast<double>(h.rate_mhz) * 1e-3);
     insole::nav::NavOutput<float> state;
     std::vector<std::uint8_t> poses(body.size());
+    std::unique_ptr<CandumpBus> bus;
+    std::unique_ptr<CanEmitter> emitter;
+    if (!candump.empty()) {
+        bus = std::make_unique<CandumpBus>(candump);
+        emitter = std::make_unique<CanEmitter>(*bus);
+    }
+    LoopHealth loop;
     for (std::uint32_t k = 0; k < h.record_count; ++k) {
         ImuRecord r;
         decode(body.data() + std::size_t(k) * kRecordSize, r);
-        encode(replay_step(nav, r, state), poses.data() + std::size_t(k) * kRecordSize);
+        const PoseRecord p = replay_step(nav, r, state);
+        encode(p, poses.data() + std::size_t(k) * kRecordSize);
+        if (emitter) replay_emit(*emitter, nav, state, p, loop);
     }
+    if (bus) bus->close();
     FileHeader oh = h;
     std::memcpy(oh.magic, kPoseMagic, 8);
     if (!write_file(out, oh, poses)) return 3;

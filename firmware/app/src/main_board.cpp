@@ -1,11 +1,15 @@
-// Heel board main loop (STM32F405, 8x MPU9250 on SPI1): 400 Hz frame tick from SysTick, one
-// driver step per IMU, array fusion, Navigator<float>, overrun counter, watchdog kick.
-// Outputs (CAN pose/step frames) are the protocol issue's: marked below.
+// Heel board main loop (STM32F405, 8x MPU9250 on SPI1): 400 Hz frame tick from TIM2, one
+// driver step per IMU, array fusion, Navigator<float>, CAN output over bxCAN (pose 50 Hz, steps,
+// health + board loop health + heartbeat 1 Hz), overrun counter, watchdog kick every frame.
 #include "board/board.hpp"
 #include "hal/mpu9250/imu_array.hpp"
+#include "hal/stm32f4/bxcan.hpp"
+#include "hal/stm32f4/iwdg.hpp"
+#include "hal/stm32f4/spi.hpp"
+#include "hal/stm32f4/timer.hpp"
+#include "insole/app/can_emit.hpp"
 #include "insole/nav/array_fusion.hpp"
 #include "insole/nav/navigator.hpp"
-#include "stm32f4_hal.hpp"
 
 #include <new>
 
@@ -13,9 +17,11 @@ namespace {
 constexpr std::uint32_t kFrameHz = 400;
 constexpr std::uint32_t kWatchdogMs = 50;  // 20 frames
 
-insole::app::Stm32Spi1 g_spi;
-insole::app::SysTickClock g_clock;
-insole::app::IwdgWatchdog g_watchdog;
+hal::stm32f4::Spi1 g_spi;
+hal::stm32f4::FrameTimer g_clock;
+hal::stm32f4::Iwdg g_watchdog;
+hal::stm32f4::BxCan1 g_can;
+insole::app::CanEmitter g_emit(g_can);
 
 // Constructed in main (their constructors need the clock and the config), never destroyed.
 template <typename T> struct Slot {
@@ -33,13 +39,7 @@ insole::nav::RawArrayFrame g_raw;
 insole::nav::ImuSample<float> g_sample;
 insole::nav::NavOutput<float> g_out;
 
-struct LoopHealth {
-    std::uint32_t frames = 0;
-    std::uint32_t overruns = 0;       // frame ticks missed because a frame took too long
-    std::uint32_t fusion_empty = 0;   // no IMU delivered a usable sample
-    std::uint32_t nav_dropped = 0;
-    std::uint32_t max_frame_cycles = 0;
-} g_health;
+insole::app::LoopHealth g_health;
 
 void to_raw(const hal::mpu9250::ImuFrame& f, insole::nav::RawArrayFrame& r) {
     r.t_us = static_cast<std::int64_t>(f.t_us);
@@ -59,8 +59,11 @@ void to_raw(const hal::mpu9250::ImuFrame& f, insole::nav::RawArrayFrame& r) {
 int main() {
     const board::ClockStatus clk = board::clock_init();
     board::cycle_counter_enable();
-    board::systick_start_periodic(kFrameHz);
-    g_spi.init(clk.sysclk_hz / 2u);  // APB2 = HCLK / 2
+    // APB2 = HCLK / 2, APB1 = HCLK / 4 (timers on APB1 run at 2 x APB1).
+    g_spi.init(clk.sysclk_hz / 2u);
+    g_clock.start(clk.sysclk_hz / 2u, kFrameHz);
+    const hal::Status can_status = g_can.init(clk.sysclk_hz / 4u);  // a dead bus never blocks the loop
+    (void)can_status;
 
     hal::mpu9250::Mpu9250* imus[hal::mpu9250::kArraySize];
     for (std::size_t i = 0; i < hal::mpu9250::kArraySize; ++i) {
@@ -74,12 +77,13 @@ int main() {
     insole::nav::Navigator<float>& nav = g_nav.make(cfg, static_cast<double>(kFrameHz));
 
     array.start();
-    board::watchdog_start(kWatchdogMs);
+    g_watchdog.start(kWatchdogMs);
 
-    std::uint32_t done_ticks = board::systick_irq_count();
+    const std::uint32_t cycles_per_us = clk.sysclk_hz / 1'000'000u;
+    std::uint32_t done_ticks = g_clock.frames();
     for (;;) {
-        while (board::systick_irq_count() == done_ticks) board::wait_for_interrupt();
-        const std::uint32_t now = board::systick_irq_count();
+        while (g_clock.frames() == done_ticks) board::wait_for_interrupt();
+        const std::uint32_t now = g_clock.frames();
         if (now - done_ticks > 1u) g_health.overruns += now - done_ticks - 1u;
         done_ticks = now;
 
@@ -88,13 +92,23 @@ int main() {
         to_raw(g_frame, g_raw);
         if (fusion.fuse(g_raw, g_sample)) {
             if (!nav.process(g_sample, g_out)) ++g_health.nav_dropped;
-            // TODO(protocol issue): emit pose / step / health CAN frames from g_out.
         } else {
             ++g_health.fusion_empty;
+            // No sample: the 1 Hz health and heartbeat still go out on the frame clock (the
+            // pose frames repeat the last pose, flagged by the health's imu_alive = 0).
+            g_out.t_us = static_cast<std::int64_t>(g_clock.now_us());
+            g_out.step_event = false;
         }
+        std::uint8_t alive = 0;
+        for (std::size_t i = 0; i < hal::mpu9250::kArraySize; ++i)
+            if ((g_frame.imu_status[i] & hal::mpu9250::kImuAlive) != 0) alive = static_cast<std::uint8_t>(alive | (1u << i));
+        const std::uint8_t used = fusion.usage().accel_mask & fusion.usage().gyro_mask;
+        g_health.spi_errors = g_spi.errors();
+        g_emit.emit(g_out, nav.health(), alive, static_cast<std::uint8_t>(alive & ~used), g_health);
+        g_emit.poll_commands();  // stream mask and ack; reset/zero are not acted on yet
         ++g_health.frames;
-        const std::uint32_t cycles = board::cycle_counter() - c0;
-        if (cycles > g_health.max_frame_cycles) g_health.max_frame_cycles = cycles;
+        const std::uint32_t us = (board::cycle_counter() - c0) / cycles_per_us;
+        if (us > g_health.max_frame_us) g_health.max_frame_us = us;
         g_watchdog.kick();
     }
 }

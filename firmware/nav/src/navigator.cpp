@@ -1,4 +1,5 @@
 #include "insole/nav/navigator.hpp"
+#include "insole/nav/profile.hpp"
 
 #include <cmath>
 
@@ -51,7 +52,9 @@ template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutp
     }
     prev_t_us_ = in.t_us;
 
+    profile::begin(profile::Stage::Detectors);
     const bool stance = shoe_.update(in.accel, in.gyro, dt);
+    profile::end(profile::Stage::Detectors);
     out.step_event = false;
     out.mag_event = false;
     out.qsf = false;
@@ -83,9 +86,16 @@ template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutp
     if (mode_ == NavMode::Navigating) {
         // The stance that just ended: its magnetic features, detectors and heading aid, applied
         // to the state as it was at the end of the stance.
+        profile::begin(profile::Stage::Detectors);
         if (!stance && prev_stance_) finish_stance(out);
+        profile::end(profile::Stage::Detectors);
+        profile::begin(profile::Stage::Mechanize);
         const Vec3<S> a_n = mechanize(x_, in.accel, in.gyro, dt, g_n_);
+        profile::end(profile::Stage::Mechanize);
+        profile::begin(profile::Stage::Predict);
         ekf_.predict(x_.C, a_n, dt);
+        profile::end(profile::Stage::Predict);
+        profile::begin(profile::Stage::Zupt);
         if (stance) {
             VecN<S> dx;
             // A window that only just passed the test is weaker evidence of rest than a
@@ -97,6 +107,7 @@ template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutp
                 ++health_.zupt_updates;
             }
         }
+        profile::end(profile::Stage::Zupt);
         if (stance) {
             if (!prev_stance_) mag_acc_.reset();
             mag_acc_.add(in);

@@ -177,6 +177,18 @@ Frame encode_health(const HealthValues& v) {
     return f;
 }
 
+Frame encode_board_health(const BoardHealthValues& v) {
+    const MessageDef& m = message(kIdBoardHealth);
+    Frame f = make_frame(m);
+    const std::uint32_t vals[board_health::count] = {v.overruns, v.max_frame_us, v.fusion_empty,
+                                                     v.nav_dropped, v.can_tx_dropped, v.spi_errors};
+    for (std::uint8_t i = 0; i < board_health::count; ++i) {
+        const auto hi = static_cast<std::uint32_t>(m.signals[i].maximum);
+        put_raw(f.data, m.signals[i], saturate_u32(vals[i], hi));
+    }
+    return f;
+}
+
 Frame encode_heartbeat(const HeartbeatValues& v, std::uint8_t hb_seq) {
     const MessageDef& m = message(kIdHeartbeat);
     Frame f = make_frame(m);

@@ -94,19 +94,6 @@ void cycle_counter_enable() {
 }
 std::uint32_t cycle_counter() { return at(dwt::CYCCNT); }
 
-void watchdog_start(std::uint32_t timeout_ms) {
-    // LSI ~32 kHz / 64 (PR 4) = 500 Hz: one reload count per 2 ms, 12-bit reload (max ~8 s).
-    std::uint32_t reload = timeout_ms / 2u;
-    if (reload < 1u) reload = 1u;
-    if (reload > 0xFFFu) reload = 0xFFFu;
-    at(iwdg::KR) = iwdg::KEY_UNLOCK;
-    at(iwdg::PR) = 4;
-    at(iwdg::RLR) = reload;
-    at(iwdg::KR) = iwdg::KEY_RELOAD;
-    at(iwdg::KR) = iwdg::KEY_START;
-}
-void watchdog_kick() { at(iwdg::KR) = iwdg::KEY_RELOAD; }
-
 void system_reset() {
     __asm volatile("dsb" ::: "memory");
     at(scb::AIRCR) = scb::AIRCR_SYSRESET;

@@ -29,6 +29,7 @@ INSOLE_WEAK_HANDLER(DebugMon_Handler)
 INSOLE_WEAK_HANDLER(PendSV_Handler)
 INSOLE_WEAK_HANDLER(SysTick_Handler)
 INSOLE_WEAK_HANDLER(SPI1_IRQHandler)
+INSOLE_WEAK_HANDLER(TIM2_IRQHandler)
 INSOLE_WEAK_HANDLER(CAN1_TX_IRQHandler)
 INSOLE_WEAK_HANDLER(CAN1_RX0_IRQHandler)
 INSOLE_WEAK_HANDLER(DMA2_Stream0_IRQHandler)
@@ -56,6 +57,7 @@ constexpr VectorTable make_table() {
     for (std::size_t i = 0; i < kIrqCount; ++i) t.irq[i] = Default_Handler;
     t.irq[19] = CAN1_TX_IRQHandler;
     t.irq[20] = CAN1_RX0_IRQHandler;
+    t.irq[28] = TIM2_IRQHandler;
     t.irq[35] = SPI1_IRQHandler;
     t.irq[56] = DMA2_Stream0_IRQHandler;
     t.irq[59] = DMA2_Stream3_IRQHandler;

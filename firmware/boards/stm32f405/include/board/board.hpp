@@ -34,9 +34,7 @@ std::uint64_t systick_cycles();  // ticks of the SysTick clock since start (both
 void cycle_counter_enable();
 std::uint32_t cycle_counter();
 
-// Independent watchdog from LSI (~32 kHz): reset after about timeout_ms without a kick.
-void watchdog_start(std::uint32_t timeout_ms);
-void watchdog_kick();
+// The independent watchdog is the HAL's (hal/stm32f4/iwdg.hpp).
 
 [[noreturn]] void system_reset();
 

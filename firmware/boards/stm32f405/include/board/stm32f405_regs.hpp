@@ -71,10 +71,7 @@ inline constexpr std::uint32_t CFGR_HPRE_DIV1 = 0x0u << 4;
 inline constexpr std::uint32_t CFGR_PPRE1_DIV4 = 0x5u << 10;  // APB1 42 MHz (max 42)
 inline constexpr std::uint32_t CFGR_PPRE2_DIV2 = 0x4u << 13;  // APB2 84 MHz (max 84)
 
-inline constexpr std::uint32_t AHB1ENR_GPIOA = 1u << 0;
-inline constexpr std::uint32_t AHB1ENR_GPIOB = 1u << 1;
 inline constexpr std::uint32_t APB1ENR_PWR = 1u << 28;
-inline constexpr std::uint32_t APB2ENR_SPI1 = 1u << 12;
 }  // namespace rcc
 
 namespace pwr {
@@ -91,52 +88,6 @@ inline constexpr std::uint32_t ACR_ICEN = 1u << 9;
 inline constexpr std::uint32_t ACR_DCEN = 1u << 10;
 }  // namespace flash
 
-// --- GPIO (port A at 0x4002 0000, 0x400 apart) ---------------------------------------------
-namespace gpio {
-constexpr std::uint32_t port(unsigned index) { return 0x40020000u + 0x400u * index; }
-inline constexpr std::uint32_t MODER = 0x00;
-inline constexpr std::uint32_t OTYPER = 0x04;
-inline constexpr std::uint32_t OSPEEDR = 0x08;
-inline constexpr std::uint32_t PUPDR = 0x0C;
-inline constexpr std::uint32_t IDR = 0x10;
-inline constexpr std::uint32_t ODR = 0x14;
-inline constexpr std::uint32_t BSRR = 0x18;
-inline constexpr std::uint32_t AFRL = 0x20;
-inline constexpr std::uint32_t AFRH = 0x24;
-inline constexpr std::uint32_t MODE_OUTPUT = 0x1;
-inline constexpr std::uint32_t MODE_AF = 0x2;
-}  // namespace gpio
-
-// --- SPI1 (APB2, 0x4001 3000) --------------------------------------------------------------
-namespace spi {
-inline constexpr std::uint32_t SPI1 = 0x40013000;
-inline constexpr std::uint32_t CR1 = 0x00;
-inline constexpr std::uint32_t CR2 = 0x04;
-inline constexpr std::uint32_t SR = 0x08;
-inline constexpr std::uint32_t DR = 0x0C;
-inline constexpr std::uint32_t CR1_CPHA = 1u << 0;
-inline constexpr std::uint32_t CR1_CPOL = 1u << 1;
-inline constexpr std::uint32_t CR1_MSTR = 1u << 2;
-inline constexpr std::uint32_t CR1_BR_SHIFT = 3;  // f_PCLK / 2^(BR+1)
-inline constexpr std::uint32_t CR1_SPE = 1u << 6;
-inline constexpr std::uint32_t CR1_SSI = 1u << 8;
-inline constexpr std::uint32_t CR1_SSM = 1u << 9;
-inline constexpr std::uint32_t SR_RXNE = 1u << 0;
-inline constexpr std::uint32_t SR_TXE = 1u << 1;
-inline constexpr std::uint32_t SR_MODF = 1u << 5;
-inline constexpr std::uint32_t SR_OVR = 1u << 6;
-inline constexpr std::uint32_t SR_BSY = 1u << 7;
-}  // namespace spi
-
-// --- IWDG (0x4000 3000), clocked by LSI ~32 kHz ----------------------------------------------
-namespace iwdg {
-inline constexpr std::uint32_t KR = 0x40003000;
-inline constexpr std::uint32_t PR = 0x40003004;
-inline constexpr std::uint32_t RLR = 0x40003008;
-inline constexpr std::uint32_t SR = 0x4000300C;
-inline constexpr std::uint32_t KEY_START = 0xCCCC;
-inline constexpr std::uint32_t KEY_RELOAD = 0xAAAA;
-inline constexpr std::uint32_t KEY_UNLOCK = 0x5555;
-}  // namespace iwdg
+// GPIO, SPI, bxCAN, TIM2 and the IWDG are the HAL's: hal/stm32f4/include/hal/stm32f4/regs.hpp.
 
 }  // namespace board::reg

@@ -48,6 +48,7 @@ inline constexpr std::uint32_t kIdPoseAtt = 0x181;
 inline constexpr std::uint32_t kIdPoseVel = 0x182;
 inline constexpr std::uint32_t kIdStep = 0x190;
 inline constexpr std::uint32_t kIdHealth = 0x1A0;
+inline constexpr std::uint32_t kIdBoardHealth = 0x1A1;
 inline constexpr std::uint32_t kIdHeartbeat = 0x1F0;
 
 // Signal indices into each message's table (and into Decoded::values).
@@ -63,6 +64,9 @@ enum : std::uint8_t {
     imu_alive, imu_fault, rejected_updates, variance_clamps, nonfinite_dropped, time_gaps,
     time_reversals, reorthonormalizations, count
 };
+}
+namespace board_health {
+enum : std::uint8_t { overruns, max_frame_us, fusion_empty, nav_dropped, can_tx_dropped, spi_errors, count };
 }
 namespace heartbeat {
 enum : std::uint8_t { hb_seq, mode, protocol_version, stream_mask, cmd_ack, step_count, distance, count };
@@ -113,6 +117,14 @@ inline constexpr SignalDef kHealthSignals[] = {
     {"time_reversals", 48, 8, false, 1.0, 0.0, 0.0, 255.0, ""},
     {"reorthonormalizations", 56, 8, false, 1.0, 0.0, 0.0, 255.0, ""},
 };
+inline constexpr SignalDef kBoardHealthSignals[] = {
+    {"overruns", 0, 16, false, 1.0, 0.0, 0.0, 65535.0, ""},
+    {"max_frame_us", 16, 16, false, 1.0, 0.0, 0.0, 65535.0, "us"},
+    {"fusion_empty", 32, 8, false, 1.0, 0.0, 0.0, 255.0, ""},
+    {"nav_dropped", 40, 8, false, 1.0, 0.0, 0.0, 255.0, ""},
+    {"can_tx_dropped", 48, 8, false, 1.0, 0.0, 0.0, 255.0, ""},
+    {"spi_errors", 56, 8, false, 1.0, 0.0, 0.0, 255.0, ""},
+};
 inline constexpr SignalDef kHeartbeatSignals[] = {
     {"hb_seq", 0, 8, false, 1.0, 0.0, 0.0, 255.0, ""},
     {"mode", 8, 4, false, 1.0, 0.0, 0.0, 15.0, ""},
@@ -134,6 +146,7 @@ inline constexpr MessageDef kMessages[] = {
     {kIdPoseVel, "INSOLE_POSE_VEL", 8, kPoseVelSignals, count_of(kPoseVelSignals)},
     {kIdStep, "INSOLE_STEP", 8, kStepSignals, count_of(kStepSignals)},
     {kIdHealth, "INSOLE_HEALTH", 8, kHealthSignals, count_of(kHealthSignals)},
+    {kIdBoardHealth, "INSOLE_BOARD_HEALTH", 8, kBoardHealthSignals, count_of(kBoardHealthSignals)},
     {kIdHeartbeat, "INSOLE_HEARTBEAT", 8, kHeartbeatSignals, count_of(kHeartbeatSignals)},
 };
 inline constexpr std::size_t kMessageCount = sizeof(kMessages) / sizeof(kMessages[0]);
@@ -145,6 +158,7 @@ static_assert(count_of(kPoseAttSignals) == pose_att::count);
 static_assert(count_of(kPoseVelSignals) == pose_vel::count);
 static_assert(count_of(kStepSignals) == step::count);
 static_assert(count_of(kHealthSignals) == health::count);
+static_assert(count_of(kBoardHealthSignals) == board_health::count);
 static_assert(count_of(kHeartbeatSignals) == heartbeat::count);
 
 // nullptr for an id that is not ours (extended frames never are).
@@ -233,6 +247,12 @@ struct HealthValues {
                   time_reversals = 0, reorthonormalizations = 0;
 };
 
+// The board's frame loop (not the navigator's): firmware/app.
+struct BoardHealthValues {
+    std::uint32_t overruns = 0, max_frame_us = 0, fusion_empty = 0, nav_dropped = 0,
+                  can_tx_dropped = 0, spi_errors = 0;
+};
+
 struct HeartbeatValues {
     std::uint8_t mode = 0;  // 0 aligning, 1 navigating
     std::uint8_t stream_mask = stream::kDefault;
@@ -254,6 +274,7 @@ double wrap_deg(double rad);
 void encode_pose(const PoseValues& v, std::uint8_t pose_seq, Frame out[3]);
 Frame encode_step(const StepValues& v);
 Frame encode_health(const HealthValues& v);
+Frame encode_board_health(const BoardHealthValues& v);
 Frame encode_heartbeat(const HeartbeatValues& v, std::uint8_t hb_seq);
 Frame encode_command(const CommandValues& v);
 // Board side: a received frame -> command. false when it is not a well-formed command frame.
