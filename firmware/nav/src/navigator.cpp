@@ -224,7 +224,7 @@ template <typename S> void Navigator<S>::finish_stance(NavOutput<S>& out) {
 
 template <typename S> void Navigator<S>::start_navigation() {
     const Vec3<S> f = align_f_sum_ / S(align_n_);
-    using std::atan2;
+    using detmath::atan2;
     using std::sqrt;
     const S roll = atan2(-f.y(), -f.z());
     const S pitch = atan2(f.x(), sqrt(f.y() * f.y() + f.z() * f.z()));

@@ -68,24 +68,24 @@ template <typename S, typename Key> S mean_extreme(std::size_t n, std::size_t k,
     for (std::size_t j = 0; j < have; ++j) {
         sum += best[j];
         if (pts) {
-            using std::atan2;
-            using std::cos;
-            using std::sin;
+            using detmath::atan2;
+            using detmath::cos;
+            using detmath::sin;
             const S th = atan2(pts[idx[j]].y(), pts[idx[j]].x());
             c2 += cos(S(2) * th);
             s2 += sin(S(2) * th);
         }
     }
     if (dir2) {
-        using std::atan2;
+        using detmath::atan2;
         *dir2 = atan2(s2, c2) / S(2);  // axis direction, folded mod pi
     }
     return have ? sign * sum / S(have) : S(0);
 }
 
 template <typename S> Mat2<S> rot2(S a) {
-    using std::cos;
-    using std::sin;
+    using detmath::cos;
+    using detmath::sin;
     Mat2<S> r;
     r << cos(a), -sin(a), sin(a), cos(a);
     return r;
@@ -211,7 +211,7 @@ template <typename S> MagCalStatus fit_ellipse(const Vec2<S>* p, std::size_t n, 
     if (!(l0 > S(0)) || !(l1 > S(0))) return MagCalStatus::Degenerate;
     const S a = S(1) / sqrt(l0), b = S(1) / sqrt(l1);
     const Vec2<S> major = se.eigenvectors().col(0);
-    using std::atan2;
+    using detmath::atan2;
     S alpha = atan2(major.y(), major.x());
     const S pi = S(3.14159265358979323846);
     if (alpha > pi / S(2)) alpha -= pi;
@@ -265,7 +265,7 @@ template <typename S> MagCalStatus fit_ellipsoid(const Vec3<S>* m, std::size_t n
     const Eigen::SelfAdjointEigenSolver<Mat3<S>> se(qn);
     const Vec3<S> ev = se.eigenvalues();
     if (!(ev(0) > S(0))) return MagCalStatus::Degenerate;
-    using std::cbrt;
+    using detmath::cbrt;
     const S r = S(1) / sqrt(cbrt(ev(0) * ev(1) * ev(2)));
     const Vec3<S> sq(sqrt(ev(0)), sqrt(ev(1)), sqrt(ev(2)));
     out = MagCalibration<S>{};
@@ -274,7 +274,7 @@ template <typename S> MagCalStatus fit_ellipsoid(const Vec3<S>* m, std::size_t n
     out.matrix3 = r * se.eigenvectors() * sq.asDiagonal() * se.eigenvectors().transpose();
     out.a = S(1) / sq(0);
     out.b = S(1) / sq(2);
-    using std::atan2;
+    using detmath::atan2;
     out.alpha = atan2(se.eigenvectors()(1, 0), se.eigenvectors()(0, 0));
     return MagCalStatus::Ok;
 }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "insole/nav/detmath.hpp"
 #include "insole/nav/types.hpp"
 
 namespace insole::nav {
@@ -56,7 +57,7 @@ template <typename S> struct MagCalibration {
 
 // Roll and pitch of a mean specific force at rest (paper eq. 4, NED / specific-force form).
 template <typename S> Vec2<S> roll_pitch_from_accel(const Vec3<S>& f) {
-    using std::atan2;
+    using detmath::atan2;
     using std::sqrt;
     return Vec2<S>(atan2(-f.y(), -f.z()), atan2(f.x(), sqrt(f.y() * f.y() + f.z() * f.z())));
 }
@@ -64,8 +65,8 @@ template <typename S> Vec2<S> roll_pitch_from_accel(const Vec3<S>& f) {
 // Levelling (paper eq. 3, 5): the body-frame field rotated into the local level frame of heading
 // zero, i.e. [X_h, Y_h, Z_h] = Ry(pitch) Rx(roll) m.
 template <typename S> Vec3<S> level_field(const Vec3<S>& m, S roll, S pitch) {
-    using std::cos;
-    using std::sin;
+    using detmath::cos;
+    using detmath::sin;
     const S cr = cos(roll), sr = sin(roll), cp = cos(pitch), sp = sin(pitch);
     return Vec3<S>(m.x() * cp + m.y() * sr * sp + m.z() * cr * sp,  //
                    m.y() * cr - m.z() * sr,                          //
@@ -102,7 +103,7 @@ Vec3<S> calibrated_levelled(const MagCalibration<S>& c, const Vec3<S>& m_body, S
 
 // Heading, inclination and magnitude of a calibrated levelled field.
 template <typename S> void heading_features(const Vec3<S>& h, S declination, MagStanceFeatures<S>& f) {
-    using std::atan2;
+    using detmath::atan2;
     using std::sqrt;
     f.levelled = h;
     const S horiz = sqrt(h.x() * h.x() + h.y() * h.y());

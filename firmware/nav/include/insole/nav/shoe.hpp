@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include "insole/nav/config.hpp"
+#include "insole/nav/detmath.hpp"
 #include "insole/nav/types.hpp"
 
 namespace insole::nav {
@@ -30,7 +31,7 @@ public:
         inv_var_a_ = S(1.0 / (cfg.sigma_a_m_s2 * cfg.sigma_a_m_s2));
         inv_var_w_ = S(1.0 / (cfg.sigma_w_rad_s * cfg.sigma_w_rad_s));
         decay_per_s_ = S(1.0 / cfg.swing_decay_s);
-        log_gamma_over_ref_ = S(std::log(cfg.gamma) - cfg.exponent * std::log(cfg.swing_ref));
+        log_gamma_over_ref_ = S(detmath::log(cfg.gamma) - cfg.exponent * detmath::log(cfg.swing_ref));
         reset();
     }
 
@@ -77,8 +78,8 @@ private:
             threshold_ = S(cfg_.gamma);
             return;
         }
-        using std::exp;
-        using std::log;
+        using detmath::exp;
+        using detmath::log;
         const S decayed = swing_level_ * exp(-dt * decay_per_s_);
         swing_level_ = stat_ > decayed ? stat_ : decayed;
         const S lg = log_gamma_over_ref_ + S(cfg_.exponent) * log(swing_level_);

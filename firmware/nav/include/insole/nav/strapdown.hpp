@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "insole/nav/detmath.hpp"
 #include "insole/nav/types.hpp"
 
 namespace insole::nav {
@@ -42,16 +43,16 @@ template <typename S> inline void reorthonormalize(Mat3<S>& C) {
 
 // Roll, pitch, yaw (ZYX) of a body -> NED rotation.
 template <typename S> inline Vec3<S> euler_from_dcm(const Mat3<S>& C) {
-    using std::asin;
-    using std::atan2;
+    using detmath::asin;
+    using detmath::atan2;
     S s = -C(2, 0);
     s = s > S(1) ? S(1) : (s < S(-1) ? S(-1) : s);
     return Vec3<S>(atan2(C(2, 1), C(2, 2)), asin(s), atan2(C(1, 0), C(0, 0)));
 }
 
 template <typename S> inline Mat3<S> dcm_from_euler(S roll, S pitch, S yaw) {
-    using std::cos;
-    using std::sin;
+    using detmath::cos;
+    using detmath::sin;
     const S cr = cos(roll), sr = sin(roll), cp = cos(pitch), sp = sin(pitch), cy = cos(yaw),
             sy = sin(yaw);
     Mat3<S> C;
