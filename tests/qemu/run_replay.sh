@@ -6,11 +6,13 @@
 # cantools (tests/qemu/check_can.py), and runs the benchmark image (stage hooks compiled in) for
 # the per-stage instruction breakdown and the dense-vs-structured predict.
 #   run_replay.sh --ref BUILD/bin/insole_replay_ref [--source DIR] [--work DIR] [--seconds 60]
-#                 [--build-dir DIR] [--tolerance-m 0.001] [--python VENV/bin/python]
+#                 [--build-dir DIR] [--tolerance-m 0.001] [--python VENV/bin/python] [--bit-identical]
+# --bit-identical: every pose record must equal the host's bit for bit (the core's own
+# deterministic math, firmware/nav/include/insole/nav/detmath.hpp, makes them so).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 src="$(cd "$here/../.." && pwd)"
-ref="" work="" seconds=60 build="" tol=0.001 python=""
+ref="" work="" seconds=60 build="" tol=0.001 python="" exact=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --ref) ref="$2"; shift 2 ;;
@@ -20,6 +22,7 @@ while [ $# -gt 0 ]; do
     --build-dir) build="$2"; shift 2 ;;
     --tolerance-m) tol="$2"; shift 2 ;;
     --python) python="$2"; shift 2 ;;
+    --bit-identical) exact="--bit-identical"; shift ;;
     *) echo "run_replay.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -56,6 +59,15 @@ boot() {
   cat "$work/$4"
   if [ $rc -ne 0 ]; then echo "run_replay.sh: qemu ($1) exited with $rc" >&2; exit 1; fi
 }
+# No heap in either image: nothing that could allocate is linked (malloc, sbrk, operator new).
+nm_tool="$(dirname "$(command -v arm-none-eabi-g++)")/arm-none-eabi-nm"
+for image in "$elf" "$build/bin/insole_fw_qemu_bench.elf" "$build/bin/insole_fw_heel.elf"; do
+  [ -f "$image" ] || continue
+  heap_syms="$("$nm_tool" "$image" | awk '$3 ~ /^(_?malloc|_malloc_r|_sbrk|_sbrk_r|_Znwj|_Znaj|_Znwm|_Znam|calloc|realloc)$/ {print $3}' | tr '\n' ' ')"
+  if [ -n "$heap_syms" ]; then echo "run_replay.sh: $(basename "$image") links heap functions: $heap_syms" >&2; exit 1; fi
+  echo "heap: $(basename "$image") links no allocator (heap usage 0 B)"
+done
+
 boot "$elf" pose_qemu.bin can_qemu.candump qemu.log
 
 # SysTick ticks -> instructions with the image's own calibration loop (2e6 instructions).
@@ -64,7 +76,7 @@ awk '/calib_ticks_per_2M_instructions/ {c=$3}
      END { if (c > 0) printf "instructions per navigator frame: mean %.0f, min %.0f, max %.0f (%.3f SysTick ticks per instruction)\n", m*2e6/c, mn*2e6/c, mx*2e6/c, c/2e6 }' "$work/qemu.log"
 
 status=0
-"$ref" compare "$work/pose_host.bin" "$work/pose_qemu.bin" --tolerance-m "$tol" || status=1
+"$ref" compare "$work/pose_host.bin" "$work/pose_qemu.bin" --tolerance-m "$tol" $exact || status=1
 
 if [ -n "$python" ]; then
   "$python" "$here/check_can.py" --dbc "$src/firmware/protocol/insole.dbc" --host "$work/can_host.candump" \

@@ -3,7 +3,7 @@
 //
 //   insole_replay_ref make  -o imu.bin [--seconds 60] [--seed 1] | --recording rec.lcm
 //   insole_replay_ref run   imu.bin -o ref_pose.bin [--candump ref.candump]
-//   insole_replay_ref compare ref_pose.bin qemu_pose.bin [--tolerance-m 0.001]
+//   insole_replay_ref compare ref_pose.bin qemu_pose.bin [--tolerance-m 0.001] [--bit-identical]
 // Exit codes: 0 ok, 1 comparison above tolerance, 2 bad arguments, 3 bad input.
 #include "insole/app/replay_step.hpp"
 #include "insole/protocol/candump.hpp"
@@ -27,7 +27,7 @@ using namespace insole::app;
 int usage() {
     std::cerr << "usage: insole_replay_ref make -o IMU.bin [--seconds N] [--seed N] [--recording REC.lcm]\n"
                  "       insole_replay_ref run IMU.bin -o POSE.bin [--candump OUT.candump]\n"
-                 "       insole_replay_ref compare A.bin B.bin [--tolerance-m M]\n";
+                 "       insole_replay_ref compare A.bin B.bin [--tolerance-m M] [--bit-identical]\n";
     return 2;
 }
 
@@ -165,9 +165,11 @@ int cmd_run(int argc, char** argv) {
 int cmd_compare(int argc, char** argv) {
     std::string a, b;
     double tol = 1e-3;
+    bool exact = false;
     for (int i = 0; i < argc; ++i) {
         const std::string s = argv[i];
         if (s == "--tolerance-m" && i + 1 < argc) tol = std::atof(argv[++i]);
+        else if (s == "--bit-identical") exact = true;
         else if (a.empty()) a = s;
         else if (b.empty()) b = s;
         else return usage();
@@ -203,6 +205,11 @@ int cmd_compare(int argc, char** argv) {
                 ha.record_count, static_cast<unsigned long long>(differing),
                 differing ? static_cast<long long>(first) : -1LL,
                 static_cast<unsigned long long>(flag_diff), dpos, dvel, deul);
+    if (exact && differing > 0) {
+        std::printf("compare: FAIL %llu records are not bit-identical (--bit-identical)\n",
+                    static_cast<unsigned long long>(differing));
+        return 1;
+    }
     return (dpos <= tol && flag_diff == 0) ? 0 : 1;
 }
 }  // namespace
