@@ -42,3 +42,6 @@ if(NOT CMAKE_CROSSCOMPILING)
     add_subdirectory(tests/fuzz)  # fuzz targets (INSOLE_FUZZ=ON: libFuzzer) and their regressions
   endif()
 endif()
+if(CMAKE_CROSSCOMPILING)
+  add_subdirectory(tests/qemu)  # the fixed-point agreement image (insole_fw_qemu_fixed)
+endif()

@@ -1,0 +1,125 @@
+// Fixed-point detectors: primitives saturate and never wrap, angles wrap at +-pi, and the
+// detectors decide as the float ones on synthetic input (the mall agreement is
+// tests/qemu/run_fixed_agree.sh).
+#include "insole/nav/fixed_detectors.hpp"
+#include "insole/nav/qsf_detector.hpp"
+#include "insole/nav/shoe.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+
+namespace nav = insole::nav;
+namespace fx = insole::nav::fx;
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+TEST(FixedPoint, ConversionsSaturateNeverWrap) {
+    EXPECT_EQ(fx::accel_q(1e9), static_cast<std::int32_t>(256 << 20));
+    EXPECT_EQ(fx::accel_q(-1e9), -static_cast<std::int32_t>(256 << 20));
+    EXPECT_EQ(fx::accel_q(std::numeric_limits<double>::quiet_NaN()), 0);
+    EXPECT_EQ(fx::gyro_q(std::numeric_limits<double>::infinity()), static_cast<std::int32_t>(64 << 24));
+    EXPECT_EQ(fx::mag_q(-5.0), 0);
+    EXPECT_EQ(fx::mag_q(1e12), static_cast<std::int32_t>(32767 << 16));
+    EXPECT_EQ(fx::add_sat(fx::kU64Max - 1u, 5u), fx::kU64Max);
+    EXPECT_EQ(fx::sq(std::numeric_limits<std::int64_t>::min()), fx::kU64Max);
+    EXPECT_EQ(fx::sq(-3), 9u);
+    EXPECT_EQ(fx::mul_scale(fx::kU64Max, fx::make_scale(1e6)), fx::kU64Max);
+    EXPECT_EQ(fx::mul_scale(fx::kU64Max, fx::make_scale(1e30)), fx::kU64Max);
+    EXPECT_EQ(fx::mul_scale(1000u, fx::make_scale(0.5)), 500u);
+    EXPECT_EQ(fx::mul_scale(1u << 20, fx::make_scale(3.0e9)), std::uint64_t{3000000000} << 20);
+    EXPECT_EQ(fx::isqrt64(fx::kU64Max), 4294967295u);
+    EXPECT_EQ(fx::isqrt64(1u << 20), 1024u);
+}
+
+TEST(FixedPoint, Log2IsAccurate) {
+    for (double v : {1.0, 2.0, 3.0, 1e-3, 1e4, 2e6, 1e7, 6.0e15}) {
+        const double got = static_cast<double>(fx::log2_q32(v)) / 4294967296.0;
+        EXPECT_NEAR(got, std::log2(v), 1e-6) << v;
+    }
+    EXPECT_EQ(fx::log2_q32(std::uint64_t{0}), fx::kLogZero);
+}
+
+TEST(FixedPoint, BinaryAnglesWrapAtPi) {
+    const std::int32_t a = fx::angle_bam(179.0 * kPi / 180.0), b = fx::angle_bam(-179.0 * kPi / 180.0);
+    EXPECT_NEAR(fx::angle_diff(b, a) * 2.0 * kPi / 4294967296.0, 2.0 * kPi / 180.0, 1e-8);
+    EXPECT_NEAR(fx::angle_diff(a, b) * 2.0 * kPi / 4294967296.0, -2.0 * kPi / 180.0, 1e-8);
+    EXPECT_EQ(fx::angle_bam(kPi), std::numeric_limits<std::int32_t>::min());  // +pi == -pi
+    EXPECT_NEAR(fx::angle_bam(7.0 * kPi + 0.25) * 2.0 * kPi / 4294967296.0, -kPi + 0.25, 1e-8);
+    EXPECT_EQ(fx::angle_bam(std::numeric_limits<double>::quiet_NaN()), 0);
+}
+
+TEST(FixedPoint, ShoeAgreesWithFloatOnASyntheticGait) {
+    nav::ShoeConfig cfg;
+    nav::ShoeDetector<double> fd;
+    fx::ShoeDetectorFx xd;
+    fd.configure(cfg, 400.0, 9.80665);
+    xd.configure(cfg, 400.0, 9.80665);
+    EXPECT_EQ(xd.window(), fd.window());
+    std::mt19937 rng(7);
+    std::normal_distribution<double> n(0.0, 1.0);
+    int agree = 0, total = 0, stance = 0;
+    for (int k = 0; k < 400 * 60; ++k) {
+        const double ph = std::fmod(k / 400.0, 1.0);
+        const bool still = ph < 0.4;
+        const double amp = still ? 0.0 : std::sin(kPi * (ph - 0.4) / 0.6);
+        nav::Vec3<double> f(0.02 * n(rng) + 8.0 * amp, 0.02 * n(rng), -9.80665 + 0.02 * n(rng) + 5.0 * amp);
+        nav::Vec3<double> w(0.002 * n(rng), 0.002 * n(rng) + 6.0 * amp, 0.002 * n(rng));
+        const std::int32_t fq[3] = {fx::accel_q(f.x()), fx::accel_q(f.y()), fx::accel_q(f.z())};
+        const std::int32_t wq[3] = {fx::gyro_q(w.x()), fx::gyro_q(w.y()), fx::gyro_q(w.z())};
+        const bool a = fd.update(f, w, 0.0025), b = xd.update(fq, wq, 2500u);
+        agree += a == b ? 1 : 0;
+        stance += a ? 1 : 0;
+        ++total;
+    }
+    EXPECT_GT(stance, total / 5);
+    EXPECT_GE(agree, total - total / 1000) << agree << " of " << total;
+}
+
+TEST(FixedPoint, ShoeSaturatesOnExtremeInput) {
+    nav::ShoeConfig cfg;
+    cfg.adaptive = false;
+    fx::ShoeDetectorFx xd;
+    xd.configure(cfg, 400.0, 9.80665);
+    const std::int32_t f[3] = {fx::accel_q(1e9), fx::accel_q(-1e9), fx::accel_q(1e9)};
+    const std::int32_t w[3] = {fx::gyro_q(1e9), fx::gyro_q(-1e9), fx::gyro_q(1e9)};
+    const std::int32_t f2[3] = {fx::accel_q(-1e9), fx::accel_q(1e9), fx::accel_q(-1e9)};
+    for (int k = 0; k < 40; ++k) EXPECT_FALSE(xd.update(k % 2 ? f : f2, w, 2500u));
+    EXPECT_GT(xd.statistic(), 1e9);  // the clamped inputs give ~3e9: huge, not wrapped to a small value
+    const std::int32_t z[3] = {0, 0, 0};
+    for (int k = 0; k < 40; ++k) xd.update(z, z, 2500u);  // zero force: no division by zero
+    EXPECT_LT(xd.statistic(), 1e9);
+}
+
+TEST(FixedPoint, GlrtAgreesWithFloatAcrossTheWrap) {
+    nav::MagConfig cfg;
+    nav::QsfDetector<double> fd;
+    fx::QsfDetectorFx xd;
+    fd.configure(cfg);
+    xd.configure(cfg);
+    std::mt19937 rng(3);
+    std::normal_distribution<double> n(0.0, 1.0);
+    int agree = 0, passed = 0;
+    double psi_g = 3.0;
+    for (int k = 0; k < 2000; ++k) {
+        psi_g = nav::wrap_pi(psi_g + 0.3 * n(rng));  // turning, through +-pi many times
+        const bool disturbed = (k / 20) % 3 == 0;
+        const double psi_m = nav::wrap_pi(psi_g + 0.2 + (disturbed ? 0.2 * n(rng) : 0.02 * n(rng)));
+        const double incl = 1.1 + 0.005 * n(rng), mag = 48.0 + (disturbed ? 3.0 : 0.3) * n(rng);
+        const auto a = fd.push(psi_m, psi_g, incl, mag);
+        const auto b = xd.push(fx::angle_bam(psi_m), fx::angle_bam(psi_g), fx::angle_bam(incl), fx::mag_q(mag));
+        EXPECT_EQ(a.ready, b.ready);
+        agree += (a.proposed == b.proposed && a.qsf == b.qsf && a.iqsf == b.iqsf) ? 1 : 0;
+        passed += a.proposed ? 1 : 0;
+        if (a.ready) {
+            EXPECT_NEAR(fx::stat_to_double(b.glrt_q16), a.glrt, 1e-4 * a.glrt + 1e-4) << k;
+        }
+    }
+    EXPECT_GT(passed, 200);
+    EXPECT_GE(agree, 1998);
+}
+
+}  // namespace
