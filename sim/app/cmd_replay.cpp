@@ -36,6 +36,9 @@ the array fusion, configured from the "board" object of its INSOLE_INFO json. Ou
                    defaults and of the recording's own "noise" figures
   --method NAME    heading aid at quasi-static stances: zupt (default, none), qsf, iqsf, proposed
   --calib FILE     magnetometer calibration of 'insole calibrate' (identity without it)
+  --detector-csv F per-stance magnetic features and detector decisions, one row per stance with
+                   magnetic data: t,x,y,valid,psi_mag,psi_gyro,psi_ins,incl,mag_ut,glrt,qsf,iqsf,
+                   proposed,applied,innovation (radians, uT; x,y NED metres; applied = heading aid)
   --float          run the core in single precision
   --double         run the core in double precision (default)
   --lcm [URL]      also publish on LCM (default udpm://239.255.76.67:7667?ttl=0, stays on this
@@ -108,9 +111,51 @@ bool finite(const recording::TrajectoryRow& r) {
     return ok(r.pos_m) && ok(r.vel_m_s) && ok(r.euler_rad);
 }
 
+// --detector-csv: one row per stance with magnetic data (the plots of tools/plots read it).
+class DetectorCsv {
+public:
+    static constexpr const char* kHeader =
+        "t,x,y,valid,psi_mag,psi_gyro,psi_ins,incl,mag_ut,glrt,qsf,iqsf,proposed,applied,innovation";
+    explicit DetectorCsv(const std::string& path) : path_(path) {
+        if (path.empty()) return;
+        f_ = std::fopen(path.c_str(), "w");
+        if (!f_) throw std::runtime_error(path + ": cannot write the detector CSV");
+        std::fprintf(f_, "%s\n", kHeader);
+    }
+    ~DetectorCsv() {
+        if (f_) std::fclose(f_);
+    }
+    DetectorCsv(const DetectorCsv&) = delete;
+    DetectorCsv& operator=(const DetectorCsv&) = delete;
+    template <typename S> void on_output(const nav::NavOutput<S>& o) {
+        if (!f_ || !o.mag_event) return;
+        const auto d = [](S v) { return static_cast<double>(v); };
+        std::fprintf(f_, "%.6f,%.4f,%.4f,%d,%.6f,%.6f,%.6f,%.6f,%.4f,%.6g,%d,%d,%d,%d,%.6f\n",
+                     static_cast<double>(o.t_us) * 1e-6, d(o.pos.x()), d(o.pos.y()), o.mag_valid ? 1 : 0,
+                     d(o.mag_heading), d(o.gyro_heading), d(o.ins_heading), d(o.mag_inclination), d(o.mag_magnitude),
+                     d(o.mag_glrt), o.det_qsf ? 1 : 0, o.det_iqsf ? 1 : 0, o.det_proposed ? 1 : 0, o.qsf ? 1 : 0,
+                     d(o.heading_innovation));
+        ++rows_;
+    }
+    void close() {
+        if (f_ && std::fclose(f_) != 0) {
+            f_ = nullptr;
+            throw std::runtime_error(path_ + ": write failed");
+        }
+        f_ = nullptr;
+    }
+    std::uint64_t rows() const { return rows_; }
+
+private:
+    std::string path_;
+    std::FILE* f_ = nullptr;
+    std::uint64_t rows_ = 0;
+};
+
 template <typename S>
 ReplayResult run(recording::RecordingReader& reader, const std::string& path, const nav::NavConfig& cfg,
-                 recording::TrajectoryCsvWriter& csv, ReplayExtras& extras, const nav::MagCalibration<double>& cal) {
+                 recording::TrajectoryCsvWriter& csv, ReplayExtras& extras, const nav::MagCalibration<double>& cal,
+                 DetectorCsv& det) {
     auto navigator = std::make_unique<nav::Navigator<S>>(cfg, reader.info().nominal_rate_hz);
     navigator->set_mag_calibration(cal.template cast<S>());
     ReplayResult res;
@@ -142,6 +187,7 @@ ReplayResult run(recording::RecordingReader& reader, const std::string& path, co
                                      std::to_string(res.rows) + " rows written");
         csv.write(row);
         extras.on_output(out, navigator->health());
+        det.on_output(out);
         ++res.rows;
         res.stance_rows += row.stance ? 1 : 0;
         res.steps = out.step_count;
@@ -220,7 +266,8 @@ void print_summary(const std::string& path, const recording::ReadReport& rep, co
 int run_replay(const Args& argv) {
     const cli::ParsedArgs args = cli::parse_args(
         normalize_lcm_option(argv), {{"--lcm", true}, {"--pose-hz", true}, {"--candump-out", true}, {"--speed", true},
-        {"--csv", true}, {"--config", true}, {"--method", true}, {"--calib", true}, {"--float"}, {"--double"}});
+        {"--csv", true}, {"--config", true}, {"--method", true}, {"--calib", true}, {"--float"}, {"--double"},
+        {"--detector-csv", true}});
     if (args.help) {
         std::fputs(kHelp, stdout);
         return cli::kExitOk;
@@ -251,8 +298,14 @@ int run_replay(const Args& argv) {
     nav::NavConfig cfg = build_config(reader, path, args.value("--config"));
     if (args.value("--method")) cfg.mag.method = method;
     recording::TrajectoryCsvWriter csv(csv_path);
-    const ReplayResult res = use_float ? run<float>(reader, path, cfg, csv, extras, cal) : run<double>(reader, path, cfg, csv, extras, cal);
+    DetectorCsv det(args.value("--detector-csv").value_or(""));
+    const ReplayResult res = use_float ? run<float>(reader, path, cfg, csv, extras, cal, det)
+                                       : run<double>(reader, path, cfg, csv, extras, cal, det);
     csv.close();
+    det.close();
+    if (args.value("--detector-csv"))
+        std::fprintf(stderr, "insole replay: wrote %llu stance rows to %s\n", static_cast<unsigned long long>(det.rows()),
+                     args.value("--detector-csv")->c_str());
     extras.finish("insole replay");
     print_warnings(reader.report());
     print_summary(path, reader.report(), res);

@@ -1,0 +1,115 @@
+"""tools/plots: every subcommand on small inputs writes a non-empty PNG and reports what it read."""
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+PLOTS = os.path.join(HERE, '..', '..', 'tools', 'plots')
+TRAJ_HEADER = 't,x,y,z,vx,vy,vz,roll,pitch,yaw,stance,qsf'
+DET_HEADER = 't,x,y,valid,psi_mag,psi_gyro,psi_ins,incl,mag_ut,glrt,qsf,iqsf,proposed,applied,innovation'
+
+
+def run(*args):
+    env = dict(os.environ, INSOLE_PYTHON=os.environ.get('INSOLE_PYTHON', sys.executable))
+    p = subprocess.run([PLOTS, *map(str, args)], capture_output=True, text=True, env=env, timeout=120)
+    return p.returncode, p.stdout + p.stderr
+
+
+def circle(path, n, r, qsf_every=0):
+    with open(path, 'w') as f:
+        f.write(TRAJ_HEADER + '\n')
+        for i in range(n):
+            a = 2 * math.pi * i / n
+            q = 1 if qsf_every and (i // qsf_every) % 2 == 0 else 0
+            f.write('%.3f,%.4f,%.4f,0,0,0,0,0,0,%.4f,%d,%d\n' % (i * 0.1, r * math.sin(a), r * (1 - math.cos(a)), a, i % 2, q))
+
+
+@pytest.fixture
+def inputs(tmp_path):
+    circle(tmp_path / 'truth.csv', 200, 10.0, qsf_every=20)
+    circle(tmp_path / 'zupt.csv', 200, 10.5)
+    circle(tmp_path / 'proposed.csv', 200, 10.1)
+    with open(tmp_path / 'truth_landmarks.csv', 'w') as f:
+        f.write('landmark,crossing,t,x,y,z\nL01,0,5.0,7.0,3.0,0\nL02,0,10.0,0.0,20.0,0\nL01,1,19.9,7.0,3.0,0\n')
+    with open(tmp_path / 'det.csv', 'w') as f:
+        f.write(DET_HEADER + '\n')
+        for k in range(30):  # 30 stances, one with invalid features, heading across +-pi
+            psi = math.atan2(math.sin(3.0 + 0.1 * k), math.cos(3.0 + 0.1 * k))
+            f.write('%.2f,0,0,%d,%.5f,%.5f,%.5f,1.1,48,%.3f,%d,%d,%d,%d,0\n'
+                    % (0.6 * k + 0.5, 0 if k == 7 else 1, psi, psi - 0.02, psi, k % 5, k % 2, k % 3 == 0, k % 4 != 0, k % 4 != 0))
+    for name, e in (('zupt', 1.0), ('proposed', 0.4)):
+        with open(tmp_path / ('%s.json' % name), 'w') as f:
+            json.dump({'landmark_crossings': [{'landmark': 'L01', 'crossing': 0, 'error_m': e, 't': 5.0},
+                                              {'landmark': 'L02', 'crossing': 0, 'error_m': 2 * e, 't': 10.0},
+                                              {'landmark': 'L01', 'crossing': 1, 'error_m': 3 * e, 't': 19.9}]}, f)
+    with open(tmp_path / 'roc.csv', 'w') as f:
+        f.write('detector,gamma,pd,pfa\n')
+        for g in (1, 2, 5, 10):
+            f.write('proposed,%g,%.3f,%.3f\niqsf,%g,%.3f,%.3f\n' % (g, 1 - 0.5 / g, 0.1 / g, g, 0.5 - 0.2 / g, 0.05 / g))
+    return tmp_path
+
+
+def png_ok(path):
+    assert os.path.getsize(path) > 5000
+    with open(path, 'rb') as f:
+        assert f.read(8) == b'\x89PNG\r\n\x1a\n'
+
+
+def test_traj(inputs):
+    out = inputs / 'traj.png'
+    rc, log = run('traj', '--truth', inputs / 'truth.csv', '-o', out,
+                  'zupt=%s' % (inputs / 'zupt.csv'), 'proposed=%s' % (inputs / 'proposed.csv'))
+    assert rc == 0, log
+    assert '2 methods, 600 rows, 2 landmarks' in log
+    png_ok(out)
+
+
+def test_heading_and_detections(inputs):
+    rc, log = run('heading', '--detector', inputs / 'det.csv', '-o', inputs / 'h.png')
+    assert rc == 0, log
+    assert '30 stances (29 valid, 21 aided)' in log
+    png_ok(inputs / 'h.png')
+    rc, log = run('detections', '--truth', inputs / 'truth.csv', '-o', inputs / 'd.png',
+                  'proposed=%s' % (inputs / 'det.csv'), 'iqsf=%s' % (inputs / 'det.csv'))
+    assert rc == 0, log
+    assert 'proposed 22/30, iqsf 10/30' in log
+    png_ok(inputs / 'd.png')
+
+
+def test_roc_and_landmarks(inputs):
+    rc, log = run('roc', '--csv', inputs / 'roc.csv', '-o', inputs / 'roc.png')
+    assert rc == 0, log
+    assert '2 detectors, 8 points' in log
+    png_ok(inputs / 'roc.png')
+    rc, log = run('landmarks', '-o', inputs / 'lm.png', 'zupt=%s' % (inputs / 'zupt.json'),
+                  'proposed=%s' % (inputs / 'proposed.json'))
+    assert rc == 0, log
+    assert '2 methods, 6 crossings' in log
+    png_ok(inputs / 'lm.png')
+
+
+def test_all(inputs):
+    d = inputs / 'figs'
+    rc, log = run('all', '--dir', d, '--truth', inputs / 'truth.csv', '--roc', inputs / 'roc.csv',
+                  'zupt=%s,%s,%s' % (inputs / 'zupt.csv', inputs / 'det.csv', inputs / 'zupt.json'),
+                  'proposed=%s,%s,%s' % (inputs / 'proposed.csv', inputs / 'det.csv', inputs / 'proposed.json'))
+    assert rc == 0, log
+    assert re.search(r'all: 5 figures', log), log
+    for n in ('trajectories', 'heading', 'detections', 'landmarks', 'roc'):
+        png_ok(d / ('%s.png' % n))
+
+
+def test_bad_input_is_named(inputs):
+    bad = inputs / 'bad.csv'
+    bad.write_text('t,x\n1,2\n')
+    rc, log = run('heading', '--detector', bad, '-o', inputs / 'x.png')
+    assert rc == 3 and 'bad.csv' in log and 'missing column' in log, log
+    rc, log = run('landmarks', '-o', inputs / 'x.png', 'zupt=%s' % bad)
+    assert rc == 3 and 'not JSON' in log, log
+    rc, _ = run('--help')
+    assert rc == 0
