@@ -18,7 +18,12 @@ set(_realdata
   "xio_ngimu_long_walk|xio_ngimu_loops|long_walk|0"
   "xio_ngimu_short_walk|xio_ngimu_loops|short_walk|1"
   "gx5_hallway|gx5_hallway||0"
-  "xio_ximu|xio_ximu||0")
+  "xio_ximu|xio_ximu||0"
+  "gx5_hallway_mag_within|gx5_hallway|--mag|0"
+  "gx5_hallway_mag_better|gx5_hallway|--mag-better|1"
+  "openshoe_gx2_loop_mag_within|openshoe_gx2_loop|--mag|0"
+  "openshoe_gx2_loop_mag_better|openshoe_gx2_loop|--mag-better|1"
+  "xio_ximu_mag_within|xio_ximu|--mag|0")
 foreach(entry ${_realdata})
   string(REPLACE "|" ";" f "${entry}")
   list(GET f 0 name)

@@ -1,5 +1,6 @@
 """Shared helpers for the real-data drivers: locate datasets, import, replay, score."""
 import json
+import re
 import os
 import subprocess
 import sys
@@ -69,3 +70,114 @@ def table(rows, cols):
     print('  '.join(c.ljust(x) for c, x in zip(cols, w)))
     for r in rows:
         print('  '.join(str(r.get(c, '')).ljust(x) for c, x in zip(cols, w)))
+
+
+# ---- magnetic heading aid on real recordings ------------------------------------------------------
+
+MAG_TOLERANCE = 0.05  # the proposed method may be worse than pure ZUPT by at most 5 % on any trial
+
+
+def replay_method(rec, wd, method, calib=None, tag=None):
+    """Replay rec with a heading aid; returns (traj, detector_csv, summary line of the aid)."""
+    stem = os.path.splitext(os.path.basename(rec))[0] + '.' + (tag or method)
+    traj = os.path.join(wd, stem + '.traj.csv')
+    det = os.path.join(wd, stem + '.det.csv')
+    b = insole_bin()
+    cmd = ([sys.executable, b] if b.endswith('.py') else [b]) + ['replay', rec, '--csv', traj, '--method', method,
+                                                                '--detector-csv', det]
+    if calib:
+        cmd += ['--calib', calib]
+    if os.environ.get('INSOLE_MAG_CONFIG'):  # try other detector figures without editing the defaults
+        cmd += ['--config', os.environ['INSOLE_MAG_CONFIG']]
+    p = run(cmd)
+    score.read_traj(traj)
+    aid = [ln for ln in p.stderr.splitlines() if 'heading aid' in ln]
+    return traj, det, aid[-1] if aid else ''
+
+
+def calibrate(rec, wd, method='ellipse'):
+    """insole calibrate on the recording's own stances: (calib path or None, one-line reason)."""
+    out = os.path.join(wd, os.path.splitext(os.path.basename(rec))[0] + '.calib.json')
+    if os.path.exists(out):
+        os.remove(out)
+    b = insole_bin()
+    cmd = ([sys.executable, b] if b.endswith('.py') else [b]) + ['calibrate', rec, '-o', out, '--method', method]
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    last = (p.stderr.strip().splitlines() or [''])[-1].replace('insole calibrate: ', '')
+    if p.returncode != 0 or not os.path.exists(out):
+        return None, 'refused: ' + last
+    return out, last
+
+
+def mag_axis_check(det_csv):
+    """Evidence for the magnetometer's axes from the stance features: the median inclination
+    (positive down when z is right) and the slope of the magnetic against the gyro heading change
+    per step (+1 when the horizontal axes have the accelerometer/gyro handedness)."""
+    import numpy as np
+    a = np.genfromtxt(det_csv, delimiter=',', names=True)
+    a = np.atleast_1d(a)
+    if a.size == 0:
+        return {'stances': 0}
+    v = a[a['valid'] > 0.5]
+    if v.size < 3:
+        return {'stances': int(a.size), 'valid': int(v.size)}
+    wrap = lambda x: (x + np.pi) % (2 * np.pi) - np.pi  # noqa: E731
+    dm, dg = wrap(np.diff(v['psi_mag'])), wrap(np.diff(v['psi_gyro']))
+    turn = np.abs(dg) > np.radians(20)  # only real turns say anything about the sign
+    slope = float(np.sum(dm[turn] * dg[turn]) / np.sum(dg[turn] ** 2)) if turn.sum() >= 2 else float('nan')
+    return {'stances': int(a.size), 'valid': int(v.size), 'incl_deg': float(np.degrees(np.median(v['incl']))),
+            'field_ut': float(np.median(v['mag_ut'])), 'field_iqr_ut': float(np.subtract(*np.percentile(v['mag_ut'], [75, 25]))),
+            'turn_slope': slope, 'turns': int(turn.sum())}
+
+
+def mag_compare(rec, wd, zupt_traj, metric, methods=('proposed', 'qsf', 'iqsf')):
+    """Each heading aid against pure ZUPT on one recording, with a calibration made by
+    `insole calibrate` from the recording's own stances. Without a calibration (refused) every aid
+    falls back to pure ZUPT. metric(traj) -> figure, lower is better. Returns a row dict."""
+    calib, why = calibrate(rec, wd)
+    base = metric(zupt_traj)
+    row = {'zupt': base, 'calibration': 'ok' if calib else 'refused', 'calib_note': why}
+    for m in methods:
+        if calib:
+            traj, det, aid = replay_method(rec, wd, m, calib)
+            row[m] = metric(traj)
+            row[m + '_aid'] = aid
+            if m == 'proposed':
+                row['axes'] = mag_axis_check(det)
+                u = re.search(r'(\d+) updates', aid)
+                row['updates'] = int(u.group(1)) if u else 0
+        else:
+            row[m] = base  # the fallback: no calibration, no heading aid
+            row['updates'] = 0
+    if not calib:
+        _, det, _ = replay_method(rec, wd, 'zupt', None, tag='uncal')
+        row['axes'] = mag_axis_check(det)
+    row['ratio'] = row['proposed'] / base if base > 0 else 1.0
+    return row
+
+
+def mag_table(rows, label):
+    """Prints the zupt / proposed / qsf / iqsf table; returns (all within 5 %, mean better or equal)."""
+    cols = ['trial', 'calibration', 'zupt', 'proposed', 'qsf', 'iqsf', 'ratio', 'updates', 'incl_deg', 'turn_slope']
+    out = []
+    for r in rows:
+        ax = r.get('axes', {})
+        out.append({'trial': r['trial'], 'calibration': r['calibration'] + ('' if r['calibration'] == 'ok' else ' -> zupt'),
+                    'zupt': '%.3f' % r['zupt'], 'proposed': '%.3f' % r['proposed'],
+                    'qsf': '%.3f' % r['qsf'] if 'qsf' in r else '-', 'iqsf': '%.3f' % r['iqsf'] if 'iqsf' in r else '-',
+                    'ratio': '%.3f' % r['ratio'],
+                    'updates': r.get('updates', 0), 'incl_deg': '%.1f' % ax.get('incl_deg', float('nan')),
+                    'turn_slope': '%.2f' % ax.get('turn_slope', float('nan'))})
+    print('\nmagnetic heading aid (%s; lower is better; ratio = proposed / zupt; calibration: insole calibrate '
+          '--method ellipse on the recording itself):' % label)
+    table(out, cols)
+    for r in rows:
+        if r['calibration'] != 'ok':
+            print('  %s: calibration %s' % (r['trial'], r['calib_note']))
+    worst = max(r['ratio'] for r in rows)
+    mean_p = sum(r['proposed'] for r in rows) / len(rows)
+    mean_z = sum(r['zupt'] for r in rows) / len(rows)
+    within = worst <= 1.0 + MAG_TOLERANCE
+    print('proposed vs zupt: worst ratio %.3f (bound %.2f): %s; mean %.3f vs %.3f' % (
+        worst, 1.0 + MAG_TOLERANCE, 'PASS' if within else 'FAIL', mean_p, mean_z))
+    return within, mean_p, mean_z

@@ -1,11 +1,20 @@
 #!/usr/bin/env python3
 """GX5 hallway: per-trial stride-point RMSE against the ground-control points (no bound; fails on
-import/replay errors or NaN)."""
+import/replay errors or NaN).
+
+--mag: also the magnetic heading aids against pure ZUPT on every trial with GCPs (calibrated from
+the trial's own stances); fails when the proposed method is worse than pure ZUPT by more than 5 %
+on any trial. --mag-better: also fails unless it is better on average. --mag-all: qsf and iqsf
+too (not in the ctest, to keep it short)."""
 import glob
 import json
 import os
 import sys
-from realdata_common import datasets_dir, workdir, import_and_replay, score, table
+from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table
+
+mag = bool({'--mag', '--mag-better', '--mag-all'} & set(sys.argv[1:]))
+need_better = '--mag-better' in sys.argv[1:]
+mag_rows = []
 
 d = datasets_dir('gx5_hallway')
 wd = workdir('gx5_hallway')
@@ -13,7 +22,7 @@ rows, failed = [], False
 for f in sorted(glob.glob(os.path.join(d, 'own', '*.csv')) + glob.glob(os.path.join(d, 'own_obsolete', '*.csv'))):
     name = os.path.basename(f)
     try:
-        _, traj, truth = import_and_replay('gx5_hallway', f, wd)
+        rec, traj, truth = import_and_replay('gx5_hallway', f, wd)
     except Exception as e:  # noqa: BLE001 - report and go on with the other trials
         print('FAIL %s: %s' % (name, e))
         failed = True
@@ -23,8 +32,22 @@ for f in sorted(glob.glob(os.path.join(d, 'own', '*.csv')) + glob.glob(os.path.j
         rows.append({'trial': name, 'gcps': 0, 'note': 'no valid GCPs; stance phases %d' % r['strides']})
         continue
     r = score.score_gx5(traj, truth)
+    if mag:
+        try:
+            m = mag_compare(rec, wd, traj, lambda t, g=truth: score.score_gx5(t, g)['rmse_m'],
+                            ('proposed', 'qsf', 'iqsf') if '--mag-all' in sys.argv[1:] else ('proposed',))
+            m['trial'] = name.replace('SensorConnectData_', '').replace('.csv', '')
+            mag_rows.append(m)
+        except Exception as e:  # noqa: BLE001
+            print('FAIL %s (magnetic aids): %s' % (name, e))
+            failed = True
     rows.append({'trial': name, 'gcps': '%d/%d' % (r['gcps_matched'], r['gcps']), 'stances': r['stance_phases'],
                  'max_stride': r['max_gcp_stride'], 'rmse_m': '%.3f' % r['rmse_m'],
                  'final_m': '%.3f' % r['final_error_m'], 'rmse_allfit_m': '%.3f' % r['rmse_allfit_m']})
 table(rows, ['trial', 'gcps', 'stances', 'max_stride', 'rmse_m', 'final_m', 'rmse_allfit_m', 'note'])
+if mag and mag_rows:
+    within, mean_p, mean_z = mag_table(mag_rows, 'gx5_hallway, stride-point RMSE in m')
+    better = mean_p < mean_z
+    print('proposed better than zupt on average: %s%s' % ('PASS' if better else 'FAIL', '' if need_better else ' (not asserted without --mag-better)'))
+    failed = failed or not within or (need_better and not better)
 sys.exit(1 if failed else 0)
