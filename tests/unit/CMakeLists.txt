@@ -31,3 +31,10 @@ if(TARGET insole)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_sim.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/mag_sim)
   set_tests_properties(mag_sim_calibration_and_office PROPERTIES LABELS unit TIMEOUT 300)
 endif()
+
+# Invalid magnetometer calibration files are refused by name (insole replay --calib).
+if(TARGET insole)
+  add_test(NAME mag_calibration_file_invalid
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_calib_file.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/mag_calib_file)
+  set_tests_properties(mag_calibration_file_invalid PROPERTIES LABELS unit TIMEOUT 120)
+endif()

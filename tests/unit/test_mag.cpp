@@ -1,4 +1,5 @@
 // Magnetic heading aid: features, calibration fits, detectors, the navigator's heading update.
+#include "insole/nav/array_fusion.hpp"
 #include "insole/nav/mag_calibration.hpp"
 #include "insole/nav/mag_features.hpp"
 #include "insole/nav/navigator.hpp"
@@ -196,6 +197,70 @@ TEST(NavigatorMag, InnovationFailingTheGateIsCounted) {
     w.run(n, 10, field, nullptr);
     EXPECT_GE(n.health().heading_detections, 5u);
     EXPECT_EQ(n.health().heading_rejected_gate, n.health().heading_detections);
+    EXPECT_EQ(n.health().heading_updates, 0u);
+}
+
+TEST(NavigatorMag, HeadingUpdateAcrossPlusMinusPi) {
+    // Walking at +179.5 deg (INS) with a field that reads -179.5 deg: the innovation is +1 deg, not
+    // -359 deg, so it passes the gate and is applied; the yaw stays at the +-pi boundary.
+    const double h = 179.5 * kDeg;
+    const auto field = [h](int, bool) { return nav::Vec3<double>(20.0 * std::cos(h), 20.0 * std::sin(h), 44.0); };
+    nav::NavConfig c = cfg_with(3);
+    c.initial_yaw_rad = 179.5 * kDeg;
+    nav::Navigator<double> n(c, 400.0);
+    std::vector<nav::NavOutput<double>> outs;
+    Walk w;
+    w.run(n, 10, field, &outs);
+    EXPECT_GE(n.health().heading_updates, 5u);
+    EXPECT_EQ(n.health().heading_rejected_gate, 0u);
+    double max_innov = 0.0;
+    for (const auto& o : outs) {
+        if (o.mag_valid) {
+            EXPECT_GT(std::fabs(o.mag_heading), 179.0 * kDeg);
+        }
+        if (o.qsf) max_innov = std::max(max_innov, std::fabs(o.heading_innovation));
+    }
+    EXPECT_GT(max_innov, 0.0);
+    EXPECT_LT(max_innov, 1.5 * kDeg);
+    EXPECT_GT(std::fabs(outs.back().euler.z()), 179.0 * kDeg);  // pulled towards -179.5, through pi
+}
+
+TEST(NavigatorMag, OverflowedAk8963NeverReachesTheHeading) {
+    // Every AK8963 reports ST2.HOFL (counts pinned at full scale) during the walk: the fusion drops
+    // each sample, the stances have no magnetic data, the aid never fires.
+    nav::ArrayFusionConfig<double> fc;
+    nav::ArrayFusion<double> fusion(fc);
+    nav::NavConfig cfg = cfg_with(3);
+    nav::Navigator<double> n(cfg, 400.0);
+    nav::NavOutput<double> out;
+    std::int64_t t_us = 0;
+    std::uint32_t fused_with_mag = 0;
+    for (int s = 0; s < 9; ++s) {
+        for (int i = 0; i < 400; ++i) {
+            nav::RawArrayFrame f;
+            f.t_us = t_us;
+            t_us += 2500;
+            const bool swing = s > 0 && i >= 280;
+            const double ph = (i - 280) / 120.0;
+            for (int k = 0; k < nav::kArrayImuCount; ++k) {
+                f.imu_status[k] = nav::kImuAlive;
+                f.accel_lsb[k][0] = static_cast<std::int16_t>(swing ? 1253.0 * std::sin(2 * kPi * ph) : 0.0);
+                f.accel_lsb[k][2] = -2048;
+                f.gyro_lsb[k][1] = static_cast<std::int16_t>(swing ? 2.0 / (kPi / 180.0) * 16.4 * std::sin(2 * kPi * ph) : 0.0);
+                f.mag_lsb[k][0] = f.mag_lsb[k][1] = 32760;
+                f.mag_lsb[k][2] = -32760;
+                f.mag_status[k] = i % 4 == 0 ? static_cast<std::uint8_t>(nav::kMagFresh | nav::kMagOverflow) : 0;
+            }
+            nav::ImuSample<double> in;
+            ASSERT_TRUE(fusion.fuse(f, in));
+            fused_with_mag += in.mag_valid ? 1u : 0u;
+            n.process(in, out);
+        }
+    }
+    EXPECT_EQ(fused_with_mag, 0u);
+    EXPECT_GE(fusion.counters().mag_overflow[0], 800u);
+    EXPECT_GE(n.health().mag_stances_missing, 5u);
+    EXPECT_EQ(n.health().mag_stances, 0u);
     EXPECT_EQ(n.health().heading_updates, 0u);
 }
 
