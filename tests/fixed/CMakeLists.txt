@@ -6,9 +6,15 @@ target_link_libraries(insole_fixed_agree PRIVATE insole_config_json insole_recor
   insole_warnings)
 
 set(fixed_script ${PROJECT_SOURCE_DIR}/tests/qemu/run_fixed_agree.sh)
+# The whole mall (3 loops) in the optimised build; the sanitizer build checks the first loop.
+if(INSOLE_SANITIZE)
+  set(_fixed_loops 1)
+else()
+  set(_fixed_loops 3)
+endif()
 add_test(NAME fixed_point_agreement_mall
   COMMAND bash ${fixed_script} --insole $<TARGET_FILE:insole> --agree $<TARGET_FILE:insole_fixed_agree>
-    --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/mall)
+    --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/mall --loops ${_fixed_loops})
 set_tests_properties(fixed_point_agreement_mall PROPERTIES LABELS unit TIMEOUT 300)
 
 find_program(INSOLE_QEMU_ARM qemu-system-arm)
