@@ -7,6 +7,7 @@ add_executable(test_nav_core
   test_array_fusion.cpp
   test_mag.cpp
   test_detmath.cpp
+  test_fixed_point.cpp
 )
 target_link_libraries(test_nav_core PRIVATE insole_nav insole_warnings GTest::gtest_main)
 gtest_discover_tests(test_nav_core PROPERTIES LABELS unit)
@@ -30,4 +31,11 @@ if(TARGET insole)
   add_test(NAME mag_sim_calibration_and_office
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_sim.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/mag_sim)
   set_tests_properties(mag_sim_calibration_and_office PROPERTIES LABELS unit TIMEOUT 300)
+endif()
+
+# Invalid magnetometer calibration files are refused by name (insole replay --calib).
+if(TARGET insole)
+  add_test(NAME mag_calibration_file_invalid
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_calib_file.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/mag_calib_file)
+  set_tests_properties(mag_calibration_file_invalid PROPERTIES LABELS unit TIMEOUT 120)
 endif()
