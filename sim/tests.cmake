@@ -17,3 +17,9 @@ target_link_libraries(test_sim_tools PRIVATE insole_recording insole_synth insol
 target_compile_definitions(test_sim_tools PRIVATE INSOLE_CLI_PATH="$<TARGET_FILE:insole>")
 add_dependencies(test_sim_tools insole)
 gtest_discover_tests(test_sim_tools PROPERTIES LABELS unit DISCOVERY_MODE PRE_TEST)
+
+# Soak (issue 7): 10 minutes of simulated walking through the full pipeline (raw frames ->
+# decode -> fusion -> navigator), covariance Cholesky every second, NaN, RSS and throughput checks.
+# The 8-hour run is `insole soak --hours 8` (README "Hardening").
+add_test(NAME soak_10min COMMAND insole soak --minutes 10 --rows 4)
+set_tests_properties(soak_10min PROPERTIES LABELS soak TIMEOUT 300)

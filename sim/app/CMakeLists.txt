@@ -12,6 +12,8 @@ target_link_libraries(insole_cli PRIVATE insole_warnings)
 add_executable(insole
   main.cpp
   cmd_bench.cpp
+  cmd_soak.cpp
+  pipeline.cpp
   cmd_config.cpp
   cmd_replay.cpp
   cmd_synth.cpp

@@ -1,6 +1,7 @@
 #include "cli.hpp"
 #include "commands.hpp"
 #include "nav_sample.hpp"
+#include "pipeline.hpp"
 
 #include "insole/nav/navigator.hpp"
 #include "insole/synth/walk.hpp"
@@ -14,13 +15,21 @@
 namespace insole::app {
 namespace {
 
-const char kHelp[] = R"(usage: insole bench [--samples N] [--repetitions R]
+const char kHelp[] = R"(usage: insole bench [--samples N] [--repetitions R] [--scenario NAME] [--seed N]
 
 Time Navigator<float> and Navigator<double> on a synthetic walk (see 'insole synth') and print
-the median, min and max nanoseconds per sample over R runs. A figure, not a test.
+the median, min and max nanoseconds per sample over R runs. Then the full host pipeline with the
+8-IMU array: a raw recording of SCENARIO (as 'insole sim' writes it, INSOLE_RAW frames) is read
+into memory, and each run decodes it (event log framing, LCM decode, validation), fuses the eight
+IMUs and navigates every frame to a pose, on one core. Printed in frames per second (target
+1 000 000), per stage (decode only, + fusion, + navigator), and for the naive dense-covariance
+predict (P = F P F^T + Q with a full 15x15 F) with the ratio between the two. Figures, not tests:
+on a loaded machine they are low; re-run on an idle one.
 
-  --samples N       samples per run (default 100000, i.e. 250 s at 400 Hz; at least 1200)
-  --repetitions R   runs per precision (default 7)
+  --samples N       navigator samples per run (default 100000, i.e. 250 s at 400 Hz; at least 1200)
+  --repetitions R   runs per figure (default 7)
+  --scenario NAME   scenario of the pipeline recording (default straight, 40 856 frames)
+  --seed N          its seed (default 1)
 )";
 
 struct Timing {
@@ -48,10 +57,63 @@ template <typename S> Timing time_navigator(const std::vector<synth::WalkSample>
     return {n % 2 ? ns[n / 2] : 0.5 * (ns[n / 2 - 1] + ns[n / 2]), ns.front(), ns.back()};
 }
 
+double median_of(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+enum class Stage { Decode, Fuse, Navigate };
+
+// One pass of the pipeline over the in-memory recording up to `stage`; returns frames/s.
+template <typename S> double pipeline_once(const std::vector<std::uint8_t>& bytes, Stage stage, bool dense) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::uint64_t frames = 0;
+    if (stage == Stage::Navigate) {
+        nav::NavConfig cfg;
+        cfg.dense_covariance_predict = dense;
+        recording::RecordingReader probe(bytes.data(), bytes.size(), "bench");
+        auto navigator = std::make_unique<nav::Navigator<S>>(cfg, probe.info().nominal_rate_hz);
+        recording::ReadReport report;
+        double sink = 0.0;
+        frames = run_pipeline<S>(bytes, "bench", *navigator, 0, report,
+                                 [&sink](const nav::NavOutput<S>& o) { sink += static_cast<double>(o.pos.x()); })
+                     .frames;
+        g_sink = g_sink + sink;
+    } else {
+        recording::RecordingReader reader(bytes.data(), bytes.size(), "bench");
+        RawFusion<S> fusion(reader.info().json, "bench");
+        recording::Record rec;
+        nav::ImuSample<S> sample;
+        double sink = 0.0;
+        while (reader.next(rec)) {
+            ++frames;
+            if (stage == Stage::Fuse && fusion.fuse(rec.raw, sample)) sink += static_cast<double>(sample.accel.x());
+            if (stage == Stage::Decode) sink += static_cast<double>(rec.raw.accel[0][0]);
+        }
+        g_sink = g_sink + sink;
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return static_cast<double>(frames) / s;
+}
+
+template <typename S> double pipeline_rate(const std::vector<std::uint8_t>& bytes, Stage stage, bool dense,
+                                           std::uint64_t reps) {
+    std::vector<double> r;
+    for (std::uint64_t i = 0; i < reps; ++i) r.push_back(pipeline_once<S>(bytes, stage, dense));
+    return median_of(r);
+}
+
+void print_rate(const char* what, double fps) {
+    std::printf("  %-40s %10.0f frames/s  (%7.1f ns/frame, %6.0fx real time at 400 Hz)\n", what, fps, 1e9 / fps,
+                fps / 400.0);
+}
+
 }  // namespace
 
 int run_bench(const Args& argv) {
-    const cli::ParsedArgs args = cli::parse_args(argv, {{"--samples", true}, {"--repetitions", true}});
+    const cli::ParsedArgs args = cli::parse_args(
+        argv, {{"--samples", true}, {"--repetitions", true}, {"--scenario", true}, {"--seed", true}});
     if (args.help) {
         std::fputs(kHelp, stdout);
         return cli::kExitOk;
@@ -72,8 +134,42 @@ int run_bench(const Args& argv) {
                 static_cast<unsigned long long>(reps));
     std::printf("  %-6s  median %8.1f ns/sample  (min %.1f, max %.1f)\n", "float", f.median_ns, f.min_ns, f.max_ns);
     std::printf("  %-6s  median %8.1f ns/sample  (min %.1f, max %.1f)\n", "double", d.median_ns, d.min_ns, d.max_ns);
-    std::fprintf(stderr, "insole bench: float %.1f ns/sample, double %.1f ns/sample (median of %llu x %zu samples)\n",
-                 f.median_ns, d.median_ns, static_cast<unsigned long long>(reps), walk.size());
+
+    // Full pipeline on a raw 8-IMU recording held in memory.
+    const std::string scenario_name = args.value("--scenario").value_or("straight");
+    const std::uint64_t seed = args.count("--seed", 1);
+    const std::vector<std::uint8_t> bytes =
+        simulate_to_memory(world::load_scenario(scenario_name), world::load_board(world::kDefaultBoard), seed,
+                           scratch_recording_path("bench"));
+    std::uint64_t frames = 0;
+    {
+        recording::RecordingReader reader(bytes.data(), bytes.size(), "bench");
+        recording::Record rec;
+        while (reader.next(rec)) frames += rec.kind == recording::Record::Kind::Raw ? 1u : 0u;
+    }
+    if (frames == 0) throw std::runtime_error("insole bench: scenario " + scenario_name + " gave no raw frames");
+    std::printf("full pipeline, 8 IMUs: raw recording of '%s' (seed %llu, %llu frames, %.1f MB) decoded from memory,\n"
+                "fused and navigated to a pose, one core, median of %llu runs\n",
+                scenario_name.c_str(), static_cast<unsigned long long>(seed), static_cast<unsigned long long>(frames),
+                static_cast<double>(bytes.size()) / 1e6, static_cast<unsigned long long>(reps));
+    const double dec = pipeline_rate<double>(bytes, Stage::Decode, false, reps);
+    const double fus = pipeline_rate<double>(bytes, Stage::Fuse, false, reps);
+    const double pd = pipeline_rate<double>(bytes, Stage::Navigate, false, reps);
+    const double pdd = pipeline_rate<double>(bytes, Stage::Navigate, true, reps);
+    const double pf = pipeline_rate<float>(bytes, Stage::Navigate, false, reps);
+    const double pfd = pipeline_rate<float>(bytes, Stage::Navigate, true, reps);
+    print_rate("decode only", dec);
+    print_rate("decode + fusion (double)", fus);
+    print_rate("full pipeline, double", pd);
+    print_rate("full pipeline, double, dense F P F^T", pdd);
+    print_rate("full pipeline, float", pf);
+    print_rate("full pipeline, float, dense F P F^T", pfd);
+    std::printf("  block-sparse / dense: %.2fx (double), %.2fx (float); target 1 000 000 frames/s: %s\n", pd / pdd,
+                pf / pfd, pd >= 1e6 ? "met" : "NOT met");
+    std::fprintf(stderr,
+                 "insole bench: navigator float %.1f, double %.1f ns/sample; pipeline double %.0f frames/s "
+                 "(dense %.0f, %.2fx), float %.0f frames/s (dense %.0f, %.2fx)\n",
+                 f.median_ns, d.median_ns, pd, pdd, pd / pdd, pf, pfd, pf / pfd);
     return cli::kExitOk;
 }
 

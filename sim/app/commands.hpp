@@ -25,5 +25,6 @@ nav::MagCalibration<double> load_mag_calibration(const std::string& path);
 int run_live(const Args& args);         // cmd_live.cpp
 int run_can2lcm(const Args& args);      // cmd_can2lcm.cpp
 int run_lcm_bench(const Args& args);    // replay_driver.cpp
+int run_soak(const Args& args);         // cmd_soak.cpp
 
 }  // namespace insole::app

@@ -27,6 +27,7 @@ const Command kCommands[] = {
     {"live", insole::app::run_live, "navigator on a live LCM bus: INSOLE_IMU/RAW in, pose/step/detector/health out"},
     {"can2lcm", insole::app::run_can2lcm, "bridge the CAN stream (SocketCAN or candump log) to LCM pose/step/health"},
     {"lcm-bench", insole::app::run_lcm_bench, "replay throughput with and without LCM publishing"},
+    {"soak", insole::app::run_soak, "hours of simulated walking through the full pipeline, health checked"},
 };
 
 void print_usage(std::FILE* f) {

@@ -280,5 +280,41 @@ TEST(Recording, BadInfoIsAnError) {
     EXPECT_THROW(recording::RecordingReader r(path), RecordingError);
 }
 
+// The in-memory reader (bench, soak) yields what the file reader yields, damage included.
+TEST(Recording, MemoryImageReadsLikeTheFile) {
+    const std::string path = temp_path("memory.lcm");
+    auto samples = make_samples(12);
+    samples[4].t_us = samples[3].t_us;  // one problem, so the messages are compared too
+    write_recording(path, samples);
+    auto bytes = read_bytes(path);
+    bytes.resize(bytes.size() - 3);  // and a truncated last event
+    write_bytes(path, bytes);
+    const std::vector<std::uint8_t> image(bytes.begin(), bytes.end());
+
+    recording::RecordingReader from_file(path);
+    recording::RecordingReader from_memory(image.data(), image.size(), path);
+    EXPECT_EQ(from_memory.info().json, from_file.info().json);
+    recording::Sample a, b;
+    int n = 0;
+    while (from_file.next(a)) {
+        ASSERT_TRUE(from_memory.next(b));
+        EXPECT_EQ(b.imu.t_us, a.imu.t_us);
+        EXPECT_EQ(b.imu.source_row, a.imu.source_row);
+        EXPECT_EQ(b.event_number, a.event_number);
+        ++n;
+    }
+    EXPECT_FALSE(from_memory.next(b));
+    EXPECT_EQ(n, 10);  // 12 - the repeated time - the truncated last
+    EXPECT_EQ(from_memory.report().damage, from_file.report().damage);
+    EXPECT_EQ(from_memory.report().valid_bytes, from_file.report().valid_bytes);
+    ASSERT_EQ(from_memory.report().problems.size(), 1u);
+    EXPECT_EQ(from_memory.report().problems[0], from_file.report().problems[0]);
+    EXPECT_TRUE(has_substr(from_memory.report().problems[0], "source row 4: time does not increase"));
+}
+
+TEST(Recording, EmptyMemoryImageIsAnError) {
+    EXPECT_THROW(recording::RecordingReader(nullptr, 0, "empty.lcm"), RecordingError);
+}
+
 }  // namespace
 }  // namespace insole::test

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstring>
 
 namespace insole::recording {
 
@@ -17,6 +18,20 @@ EventLogReader::EventLogReader(const std::string& path) : path_(path) {
     in_.seekg(0, std::ios::beg);
     if (!in_ || end < 0) throw RecordingError(path + ": cannot determine the file size");
     size_ = static_cast<std::uint64_t>(end);
+}
+
+EventLogReader::EventLogReader(const std::uint8_t* bytes, std::size_t size, const std::string& name)
+    : path_(name), mem_(bytes), size_(size) {
+    static const std::uint8_t kEmpty = 0;
+    if (mem_ == nullptr) mem_ = &kEmpty;  // an empty image, still in memory mode
+}
+
+bool EventLogReader::read(void* to, std::size_t n) {
+    if (mem_ == nullptr) return static_cast<bool>(in_.read(static_cast<char*>(to), static_cast<std::streamsize>(n)));
+    // Callers never ask beyond size_ (every length is checked against the bytes left first).
+    std::memcpy(to, mem_ + pos_, n);
+    pos_ += n;
+    return true;
 }
 
 bool EventLogReader::fail(std::uint64_t at, const std::string& what) {
@@ -39,8 +54,7 @@ bool EventLogReader::next(Event& ev) {
 
     std::array<std::uint8_t, kEventHeaderBytes> h{};
     const std::size_t head = left < h.size() ? static_cast<std::size_t>(left) : h.size();
-    if (!in_.read(reinterpret_cast<char*>(h.data()), static_cast<std::streamsize>(head)))
-        return fail(offset_, "read error");
+    if (!read(h.data(), head)) return fail(offset_, "read error");
     if (head >= 4) {
         const auto sync = static_cast<std::uint32_t>(load_be(h.data(), 4));
         if (sync != kEventSyncWord) {
@@ -67,9 +81,9 @@ bool EventLogReader::next(Event& ev) {
     ev.timestamp_us = static_cast<std::int64_t>(load_be(h.data() + 12, 8));
     ev.channel.resize(static_cast<std::size_t>(channel_len));
     ev.data.resize(static_cast<std::size_t>(data_len));
-    in_.read(ev.channel.data(), channel_len);
-    in_.read(reinterpret_cast<char*>(ev.data.data()), data_len);
-    if (!in_) return fail(offset_, "read error");
+    const bool ok = read(ev.channel.data(), static_cast<std::size_t>(channel_len)) &&
+                    read(ev.data.data(), static_cast<std::size_t>(data_len));
+    if (!ok) return fail(offset_, "read error");
     offset_ += need;
     return true;
 }

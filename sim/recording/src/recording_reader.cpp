@@ -33,7 +33,15 @@ std::string nonfinite_fields(const insole::imu_sample_t& s) {
 
 }  // namespace
 
-RecordingReader::RecordingReader(const std::string& path) : log_(path) {
+RecordingReader::RecordingReader(const std::string& path) : log_(path) { read_info(); }
+
+RecordingReader::RecordingReader(const std::uint8_t* bytes, std::size_t size, const std::string& name)
+    : log_(bytes, size, name) {
+    read_info();
+}
+
+void RecordingReader::read_info() {
+    const std::string& path = log_.path();
     if (!log_.next(ev_)) {
         if (!log_.damage().empty()) throw RecordingError(log_.damage());
         throw RecordingError(path + ": empty file (no INSOLE_INFO event)");
@@ -61,10 +69,10 @@ void RecordingReader::problem(const Event& ev, const std::string& what) {
                                    ", byte " + std::to_string(ev.offset) + ")");
 }
 
-bool RecordingReader::check_time(const Event& ev, std::int64_t t_us, const std::string& row) {
+bool RecordingReader::check_time(const Event& ev, std::int64_t t_us, const char* kind, std::int64_t id) {
     if (have_prev_ && t_us <= prev_t_us_) {
         ++report_.time_not_increasing;
-        problem(ev, row + "time does not increase (t_us " + std::to_string(t_us) + " after " +
+        problem(ev, kind + std::to_string(id) + ": time does not increase (t_us " + std::to_string(t_us) + " after " +
                         std::to_string(prev_t_us_) + "), sample dropped");
         return false;
     }
@@ -90,7 +98,7 @@ bool RecordingReader::accept(const Event& ev, Record& rec, bool want_raw) {
             problem(ev, "INSOLE_RAW payload does not decode as insole.raw_frame_t");
             return false;
         }
-        if (!check_time(ev, rec.raw.t_us, "frame " + std::to_string(rec.raw.frame) + ": ")) return false;
+        if (!check_time(ev, rec.raw.t_us, "frame ", rec.raw.frame)) return false;
         rec.kind = Record::Kind::Raw;
         ++report_.raw_frames_accepted;
         return true;
@@ -108,14 +116,13 @@ bool RecordingReader::accept(const Event& ev, Record& rec, bool want_raw) {
         return false;
     }
     out.event_number = ev.number;
-    const std::string row = "source row " + std::to_string(out.imu.source_row) + ": ";
-    const std::string bad = nonfinite_fields(out.imu);
+    const std::string bad = nonfinite_fields(out.imu);  // empty (no allocation) when all finite
     if (!bad.empty()) {
         ++report_.nonfinite_samples;
-        problem(ev, row + "non-finite " + bad + ", sample dropped");
+        problem(ev, "source row " + std::to_string(out.imu.source_row) + ": non-finite " + bad + ", sample dropped");
         return false;
     }
-    if (!check_time(ev, out.imu.t_us, row)) return false;
+    if (!check_time(ev, out.imu.t_us, "source row ", out.imu.source_row)) return false;
     ++report_.samples_accepted;
     return true;
 }

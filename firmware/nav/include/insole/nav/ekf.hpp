@@ -56,6 +56,7 @@ public:
         q_bg_rw_ = S(n.gyro_bias_rw_rad_s2 * n.gyro_bias_rw_rad_s2);
         q_ba_rw_ = S(n.accel_bias_rw_m_s3 * n.accel_bias_rw_m_s3);
         counters_ = CovarianceCounters{};
+        dense_predict_ = cfg.dense_covariance_predict;
     }
 
     // First-order discrete transition matrix, dense (reference and tests).
@@ -85,6 +86,10 @@ public:
     // Row blocks first (F P), then column blocks ((F P) F^T); within each pass the order
     // pos, vel, att reads every source block before it is overwritten.
     void predict(const Mat3<S>& C, const Vec3<S>& a_n, S dt) {
+        if (dense_predict_) {  // the benchmark's reference build; one well-predicted branch
+            predict_dense(C, a_n, dt);
+            return;
+        }
         const Mat3<S> B = -C * dt;             // eps<-dbg and dv<-dba
         const Mat3<S> A = -skew(a_n) * dt;     // dv<-eps
         const int p = State::pos.idx, v = State::vel.idx, e = State::att.idx,
@@ -277,6 +282,7 @@ private:
     MatN<S> P_ = MatN<S>::Identity();
     MatN<S> scratch_ = MatN<S>::Zero();  // candidate P of an update, kept to spare the stack
     int predicts_since_symmetrize_ = 0;
+    bool dense_predict_ = false;
     S q_gyro_ = S(0), q_accel_ = S(0), q_bg_rw_ = S(0), q_ba_rw_ = S(0);
     CovarianceCounters counters_{};
     // Floors keep float round-off from driving a variance to zero; ceilings keep an

@@ -28,6 +28,9 @@ class EventLogReader {
 public:
     // Throws RecordingError when the file cannot be opened.
     explicit EventLogReader(const std::string& path);
+    // Reads a log already in memory (benchmarks, soak: disk out of the loop); `name` stands for
+    // the path in messages. The bytes must outlive the reader.
+    EventLogReader(const std::uint8_t* bytes, std::size_t size, const std::string& name);
 
     // Reads the next event. Returns false at the end of the file, or at the first truncated or
     // corrupted event; damage() is then non-empty, e.g.
@@ -41,11 +44,14 @@ public:
 
 private:
     bool fail(std::uint64_t at, const std::string& what);
+    bool read(void* to, std::size_t n);  // from the file or the memory image
 
     std::string path_;
     std::ifstream in_;
+    const std::uint8_t* mem_ = nullptr;  // non-null: the log is this memory image
     std::uint64_t size_ = 0;
     std::uint64_t offset_ = 0;
+    std::size_t pos_ = 0;  // memory mode: next byte to read
     std::string damage_;
     bool done_ = false;
 };

@@ -67,6 +67,9 @@ public:
     // Opens the file and reads the INSOLE_INFO event; throws RecordingError when that is not
     // possible (missing file, not a recording, damaged first event).
     explicit RecordingReader(const std::string& path);
+    // The same on a recording already in memory (benchmarks, soak); `name` stands for the path
+    // in messages. The bytes must outlive the reader.
+    RecordingReader(const std::uint8_t* bytes, std::size_t size, const std::string& name);
 
     const insole::recording_info_t& info() const { return info_; }
 
@@ -82,7 +85,9 @@ public:
 private:
     void problem(const Event& ev, const std::string& what);
     bool accept(const Event& ev, Record& out, bool want_raw);
-    bool check_time(const Event& ev, std::int64_t t_us, const std::string& row);
+    void read_info();
+    // `kind` and `id` name the sample ("frame " 12) in the message, built only on a problem.
+    bool check_time(const Event& ev, std::int64_t t_us, const char* kind, std::int64_t id);
 
     EventLogReader log_;
     insole::recording_info_t info_{};
