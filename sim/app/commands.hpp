@@ -26,5 +26,6 @@ int run_live(const Args& args);         // cmd_live.cpp
 int run_can2lcm(const Args& args);      // cmd_can2lcm.cpp
 int run_lcm_bench(const Args& args);    // replay_driver.cpp
 int run_record(const Args& args);       // cmd_record.cpp
+int run_soak(const Args& args);         // cmd_soak.cpp
 
 }  // namespace insole::app

@@ -28,6 +28,7 @@ const Command kCommands[] = {
     {"can2lcm", insole::app::run_can2lcm, "bridge the CAN stream (SocketCAN or candump log) to LCM pose/step/health"},
     {"lcm-bench", insole::app::run_lcm_bench, "replay throughput with and without LCM publishing"},
     {"record", insole::app::run_record, "capture the board's serial stream (raw frames) into a recording"},
+    {"soak", insole::app::run_soak, "hours of simulated walking through the full pipeline, health checked"},
 };
 
 void print_usage(std::FILE* f) {
