@@ -5,7 +5,8 @@
     tools/score loop TRAJ                      start-to-end distance vs distance walked
     tools/score gx5 TRAJ GCP_CSV               stride-point RMSE against the ground-control points
     tools/score geometry TRAJ                  straight-line heading stability, climb height
-    tools/score pyshoe-label-agreement DIR     agreement of the stored PyShoe labels with zv_vicon_opt
+    tools/score pyshoe-label-agreement DIR     agreement of the stored PyShoe labels with zv_vicon_opt,
+                                               and of a per-trial agreement-tuned SHOE (the ceiling)
 
 Prints one JSON object on stdout. The trajectory CSV header must be exactly
 t,x,y,z,vx,vy,vz,roll,pitch,yaw,stance,qsf (NED metres, m/s, radians, stance/qsf 0/1).
@@ -251,8 +252,31 @@ def pyshoe_label_agreement(dataset_dir, reference='zv_vicon_opt'):
         for k in sorted(d):
             if k.startswith('zv_') and k.endswith('_opt') and k != reference:
                 agree[k] = agree.get(k, 0) + int(np.sum((d[k][0] > 0) == ref))
+    # The ceiling a SHOE detector can reach on these labels: PyShoe's SHOE (W = 5 centred,
+    # sigma_a = 0.01 m/s^2, sigma_w = 0.1 deg/s), with its threshold tuned per trial, in hindsight,
+    # for agreement itself (not for error as zv_shoe_opt is).
+    oracle = 0
+    gammas = np.logspace(2, 11, 181)
+    for f in files:
+        d = scipy.io.loadmat(f)
+        ref = d[reference][0] > 0
+        t = shoe_statistic(d['imu'][:, :3], d['imu'][:, 3:6], 5, 0.01, np.radians(0.1))
+        oracle += max(int(np.sum((t < g) == ref)) for g in gammas)
     return {'reference': reference, 'trials': len(files), 'samples': total,
-            'agreement': {k: round(v / total, 4) for k, v in agree.items()}}
+            'agreement': {k: round(v / total, 4) for k, v in agree.items()},
+            'shoe_per_trial_agreement_oracle': round(oracle / total, 4)}
+
+
+def shoe_statistic(acc, gyro, w, sigma_a, sigma_w, g=9.8):
+    """SHOE (Skog et al. 2010) over a centred window of w samples, per sample: the mean over the
+    window of |a - g u|^2 / sigma_a^2 + |omega|^2 / sigma_w^2, u the window's mean specific-force
+    direction. The first term reduces to mean|a|^2 - 2 g |mean a| + g^2."""
+    k = np.ones(w) / w
+    def mean(x):
+        return np.convolve(x, k, mode='same')
+    am = np.column_stack([mean(acc[:, i]) for i in range(3)])
+    acc_term = mean(np.sum(acc * acc, 1)) - 2 * g * np.linalg.norm(am, axis=1) + g * g
+    return acc_term / sigma_a ** 2 + mean(np.sum(gyro * gyro, 1)) / sigma_w ** 2
 
 
 def main(argv):
