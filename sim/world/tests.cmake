@@ -13,14 +13,10 @@ target_compile_definitions(test_world PRIVATE INSOLE_CLI_PATH="$<TARGET_FILE:ins
 add_dependencies(test_world insole)
 gtest_discover_tests(test_world PROPERTIES LABELS unit DISCOVERY_MODE PRE_TEST)
 
-# Realism against the paper's office figures (about 25 s; label realism, not part of unit).
-# Not met yet (see README): registered Disabled unless INSOLE_OPEN_ACCEPTANCE.
+# Realism against the paper's pure-ZUPT office figures, 10 seeds (about 50 s idle; label realism).
 add_test(NAME world_realism_office COMMAND ${CMAKE_CURRENT_LIST_DIR}/check_realism.sh $<TARGET_FILE:insole>
   ${CMAKE_CURRENT_BINARY_DIR}/realism)
-set_tests_properties(world_realism_office PROPERTIES LABELS realism)
-if(NOT INSOLE_OPEN_ACCEPTANCE)
-  set_tests_properties(world_realism_office PROPERTIES DISABLED TRUE)
-endif()
+set_tests_properties(world_realism_office PROPERTIES LABELS realism TIMEOUT 900)
 
 # The shared gait-statistics definition of tools/gait-stats (tests/py/test_gait*.py), label unit.
 set(_gait_py ${INSOLE_PYTHON})
