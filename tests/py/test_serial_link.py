@@ -110,6 +110,28 @@ def test_unplug_and_replug_resumes_into_the_same_file(walk):
     assert c['rows'] == walk['rows'][:len(c['rows'])]
 
 
+def test_live_serial_navigates_the_raw_stream(walk):
+    d = walk['dir']
+    link = str(d / 'live.tty')
+    feed = subprocess.Popen([TOOL, 'feed', walk['rec'], '--link', link, '--seconds', str(SECONDS), '--end'],
+                            stderr=subprocess.PIPE, text=True)
+    for _ in range(100):
+        if os.path.lexists(link):
+            break
+        time.sleep(0.05)
+    live = subprocess.run([BIN, 'live', '--serial', link, '--lcm', 'memq://', '--max-wait', '2'],
+                          capture_output=True, text=True, timeout=120)
+    feed.communicate(timeout=60)
+    assert live.returncode == 0, live.stderr
+    print(live.stderr.strip())
+    m = re.search(r'%d samples processed.*final position N (\S+) E (\S+) D (\S+) m' % walk['frames'], live.stderr)
+    assert m, live.stderr
+    last = [float(x) for x in walk['rows'][walk['frames']].split(',')[1:4]]
+    # The same navigator on the same frames: equal to the printed millimetre.
+    assert all(abs(float(x) - v) <= 0.0005 + 1e-9 for x, v in zip(m.groups(), last)), (m.groups(), last)
+    assert 'the board reported the end of its stream' in live.stderr
+
+
 def test_bad_arguments_are_refused():
     for args, msg in [(['record', '-o', '/tmp/x.rec'], '--serial'),
                       (['record', '--serial', '/dev/null', '-o', '/tmp/x.rec', '--baud', '12345'], 'termios rate'),

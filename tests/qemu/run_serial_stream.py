@@ -12,6 +12,7 @@ the largest difference is printed and must be 0 within 1e-9 m), and the board mu
 """
 import argparse
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -31,6 +32,29 @@ def read_csv(path):
     with open(path) as f:
         lines = f.read().splitlines()
     return lines[0], [list(map(float, l.split(','))) for l in lines[1:]]
+
+
+def start_qemu(a, elf, work):
+    """QEMU with the streaming image; returns once it has named its pty."""
+    qemu = subprocess.Popen([a.qemu, '-M', 'netduinoplus2', '-nographic', '-monitor', 'none', '-serial', 'pty',
+                             '-icount', 'shift=0', '-semihosting-config',
+                             'enable=on,target=native,arg=fw,arg=raw.bin', '-kernel', elf],
+                            cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log, pty = [], []
+    got_pty = threading.Event()
+
+    def reader():
+        for line in qemu.stdout:
+            log.append(line.rstrip())
+            if 'char device redirected to' in line:
+                pty.append(line.split('redirected to')[1].split()[0])
+                got_pty.set()
+
+    threading.Thread(target=reader, daemon=True).start()
+    if not got_pty.wait(30):
+        qemu.kill()
+        fail('QEMU did not report its pty: ' + ' | '.join(log))
+    return qemu, log, pty, got_pty
 
 
 def main():
@@ -64,24 +88,7 @@ def main():
     subprocess.run([a.tool, 'board-file', src_rec, '-o', os.path.join(work, 'raw.bin'), '--seconds',
                     str(a.seconds)], check=True)
 
-    qemu = subprocess.Popen([a.qemu, '-M', 'netduinoplus2', '-nographic', '-monitor', 'none', '-serial', 'pty',
-                             '-icount', 'shift=0', '-semihosting-config',
-                             'enable=on,target=native,arg=fw,arg=raw.bin', '-kernel', elf],
-                            cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    log, pty = [], []
-    got_pty = threading.Event()
-
-    def reader():
-        for line in qemu.stdout:
-            log.append(line.rstrip())
-            if 'char device redirected to' in line:
-                pty.append(line.split('redirected to')[1].split()[0])
-                got_pty.set()
-
-    threading.Thread(target=reader, daemon=True).start()
-    if not got_pty.wait(30):
-        qemu.kill()
-        fail('QEMU did not report its pty: ' + ' | '.join(log))
+    qemu, log, pty, got_pty = start_qemu(a, elf, work)
     cap = os.path.join(work, 'capture.rec')
     t0 = time.time()
     rec = subprocess.run([a.insole, 'record', '--serial', pty[0], '-o', cap, '--max-wait', '5', '--check-nak',
@@ -126,6 +133,23 @@ def main():
           % (len(got), wall, len(got) / wall, dmax, dt, size))
     if dmax > 1e-9 or dt > 1e-9:
         fail('the captured recording does not replay to the source trajectory')
+
+    # 2. The board's own pose, forwarded by `insole live --serial --forward-pose` (in-process LCM bus:
+    # the summary's final position is the last pose forwarded; the board sends pose at 50 Hz).
+    qemu, log, pty, got_pty = start_qemu(a, elf, work)
+    live = subprocess.run([a.insole, 'live', '--serial', pty[0], '--forward-pose', '--lcm', 'memq://',
+                           '--max-wait', '5'], capture_output=True, text=True, timeout=600)
+    qemu.wait(timeout=60)
+    print(live.stderr.strip())
+    m = re.search(r'forwarded (\d+) board poses.*final position N (\S+) E (\S+) D (\S+) m', live.stderr)
+    if live.returncode != 0 or not m:
+        fail('insole live --forward-pose: ' + live.stderr)
+    board_pos = [float(x) for x in m.groups()[1:]]
+    dpose = max(abs(x - y) for x, y in zip(board_pos, got[-1][1:4]))
+    print('run_serial_stream: %s board poses forwarded; the board\'s final pose (Navigator<float> on the M4) is '
+          '%.4f m from the host replay\'s last row' % (m.group(1), dpose))
+    if int(m.group(1)) < len(got) // 8 - 2 or dpose > 0.01:
+        fail('forwarded pose count or final position off')
     print('run_serial_stream: PASS')
 
 

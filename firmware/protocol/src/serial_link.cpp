@@ -68,9 +68,9 @@ std::size_t payload_size(std::uint8_t type) {
 
 std::uint16_t crc16(const std::uint8_t* data, std::size_t n, std::uint16_t crc) {
     for (std::size_t i = 0; i < n; ++i) {
-        crc = static_cast<std::uint16_t>(crc ^ (static_cast<std::uint16_t>(data[i]) << 8));
-        for (int b = 0; b < 8; ++b)
-            crc = (crc & 0x8000u) ? static_cast<std::uint16_t>((crc << 1) ^ 0x1021u) : static_cast<std::uint16_t>(crc << 1);
+        unsigned c = crc ^ (static_cast<unsigned>(data[i]) << 8u);
+        for (int b = 0; b < 8; ++b) c = (c & 0x8000u) ? ((c << 1u) ^ 0x1021u) : (c << 1u);
+        crc = static_cast<std::uint16_t>(c);
     }
     return crc;
 }
