@@ -35,7 +35,8 @@ source (the QEMU replay image); then the board is told to stop streaming.
   --board NAME       board description in sim/boards, or a path (default insole_v1)
   --stream MODE      what the board sends: raw (default) or both (raw + its own pose, which is
                      counted but not stored: `insole replay` recomputes it)
-  --max-wait S       give up when DEV is absent for S seconds (default 0: wait until Ctrl-C)
+  --max-wait S       give up when DEV is absent for S seconds (default 0: wait until Ctrl-C);
+                     exit 1 when it never appeared at all
   --duration S       stop after S seconds of capture (default: until stopped)
   --check-nak        link self-test: first send a command with a broken CRC and report whether
                      the board NAKs it (exit 1 if it does not)
@@ -88,7 +89,8 @@ int run_record(const Args& argv) {
     std::string end_reason = "stopped (signal)";
     std::uint64_t written = 0;
     std::int64_t last_t_us = 0;
-    if (!host.connect(&g_stop)) {
+    const bool connected = host.connect(&g_stop);
+    if (!connected) {
         end_reason = g_stop ? "stopped (signal) before the device appeared"
                             : "the device did not appear within --max-wait: " + host.error();
     } else {
@@ -149,6 +151,7 @@ int run_record(const Args& argv) {
                  static_cast<unsigned long long>(c.link_losses), static_cast<unsigned long long>(c.partial_at_loss),
                  static_cast<unsigned long long>(c.reconnects),
                  end_reason.c_str());
+    if (!connected && !g_stop) return cli::kExitFailure;  // the device never appeared: nothing captured
     if (opt.check_nak && !c.nak_seen) {
         std::fprintf(stderr, "insole record: error: --check-nak: the board never NAKed the command with a broken CRC\n");
         return cli::kExitFailure;

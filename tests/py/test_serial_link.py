@@ -140,3 +140,6 @@ def test_bad_arguments_are_refused():
         p = subprocess.run([BIN] + args, capture_output=True, text=True)
         assert p.returncode == 2, (args, p.stderr)
         assert msg in p.stderr, (args, p.stderr)
+    p = subprocess.run([BIN, 'record', '--serial', '/nonexistent/tty', '-o', '/tmp/insole_serial_absent.rec',
+                        '--max-wait', '0.3'], capture_output=True, text=True)
+    assert p.returncode == 1 and 'did not appear within --max-wait' in p.stderr, p.stderr
