@@ -11,6 +11,7 @@
 #include "board/board.hpp"
 #include "board/semihosting.hpp"
 #include "insole/app/candump_sink.hpp"
+#include "insole/app/replay_emit.hpp"
 #include "insole/app/replay_step.hpp"
 #include "insole/app/text.hpp"
 #include "insole/nav/profile.hpp"

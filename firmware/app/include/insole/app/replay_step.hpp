@@ -2,7 +2,6 @@
 // code around the navigator: record -> ImuSample<float> -> Navigator<float> -> pose record.
 #pragma once
 
-#include "insole/app/can_emit.hpp"
 #include "insole/app/replay_record.hpp"
 #include "insole/nav/navigator.hpp"
 
@@ -28,19 +27,6 @@ inline PoseRecord replay_step(nav::Navigator<float>& navigator, const ImuRecord&
               (out.mode == nav::NavMode::Navigating ? kPoseNavigating : 0u) |
               (out.step_event ? kPoseStep : 0u) | (accepted ? kPoseAccepted : 0u);
     return p;
-}
-
-// The CAN output of one replayed record, identical on the QEMU image and the host reference:
-// all eight IMUs alive and none excluded (the record is already fused), no frame clock (so no
-// overruns and no frame time), the navigator's counters.
-inline void replay_emit(CanEmitter& emit, const nav::Navigator<float>& navigator,
-                        const nav::NavOutput<float>& out, const PoseRecord& p, LoopHealth& loop) {
-    ++loop.frames;
-    if ((p.flags & kPoseAccepted) == 0) {
-        ++loop.nav_dropped;
-        return;
-    }
-    emit.emit(out, navigator.health(), 0xFF, 0x00, loop);
 }
 
 }  // namespace insole::app
