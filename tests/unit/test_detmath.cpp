@@ -123,4 +123,9 @@ TEST(DetMath, ExpLogCbrtFloatAndDouble) {
     EXPECT_EQ(dm::log(1.0), 0.0);
     EXPECT_EQ(dm::exp(0.0f), 1.0f);
     EXPECT_TRUE(std::isnan(dm::sin(std::numeric_limits<float>::infinity())));
+    // Huge arguments stay finite and in range (no undefined integer conversion).
+    for (const double x : {1e9, -3e15, 1e30}) {
+        EXPECT_LE(std::fabs(dm::sin(x)), 1.0);
+        EXPECT_LE(std::fabs(dm::cos(static_cast<float>(x))), 1.0f);
+    }
 }

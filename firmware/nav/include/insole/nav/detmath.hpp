@@ -6,7 +6,8 @@
 // order, so with -ffp-contract=off and no excess precision (SSE2 on x86-64, the FPv4-SP on the
 // Cortex-M4F) they give the same bits everywhere. Accuracy against libm is tested over wide ranges
 // (tests/unit/test_detmath.cpp): within a few ulp. Argument reduction of sin/cos is Cody-Waite in
-// three parts, accurate for |x| < 6e3 (float) and 1.6e6 (double), beyond that the error grows.
+// three parts, accurate for |x| < 6e3 (float) and 1.6e6 (double), beyond that the error grows
+// (and past 1e8 the argument is first folded by whole turns).
 //
 // Method (our own): sin/cos: reduction by pi/2, Taylor polynomials on [-pi/4, pi/4]. atan: folding
 // to [0, 1], then atan(x) = k pi/16 + atan((x - t_k) / (1 + x t_k)), t_k = tan(k pi/16), Taylor on
@@ -120,6 +121,14 @@ template <typename S> inline constexpr Series<S> kSeries{};
 // x = n pi/2 + r, |r| <= pi/4 (about); returns n mod 4.
 template <typename S> int reduce_half_pi(S x, S& r) {
     using C = Consts<S>;
+    if (!(x < S(1e8) && x > S(-1e8))) {
+        // Far outside the accurate range: fold by whole turns first (floor is exact), so the
+        // integer conversion below stays defined; the result is then only roughly right.
+        using std::floor;
+        const S two_pi = S(6.283185307179586);
+        x -= two_pi * floor(x / two_pi);
+        if (!(x < S(1e8) && x > S(-1e8))) x = S(0);  // one ulp spans many turns: no phase left
+    }
     const int n = round_int(x * S(0.63661977236758134308));
     const S fn = static_cast<S>(n);
     r = ((x - fn * C::P1) - fn * C::P2) - fn * C::P3;
