@@ -116,7 +116,7 @@ inline std::int64_t log2_q32(double v) {
     int e = 0;
     while (v >= 4611686018427387904.0) { v *= 0.5; ++e; }   // < 2^62
     while (v < 1099511627776.0) { v *= 2.0; --e; }            // >= 2^40
-    return log2_q32(static_cast<std::uint64_t>(v)) + (static_cast<std::int64_t>(e) << 32);
+    return log2_q32(static_cast<std::uint64_t>(v)) + static_cast<std::int64_t>(e) * (std::int64_t{1} << 32);
 }
 
 inline std::uint64_t isqrt64(std::uint64_t x) {
