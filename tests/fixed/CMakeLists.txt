@@ -6,22 +6,22 @@ target_link_libraries(insole_fixed_agree PRIVATE insole_config_json insole_recor
   insole_warnings)
 
 set(fixed_script ${PROJECT_SOURCE_DIR}/tests/qemu/run_fixed_agree.sh)
-# The whole mall (3 loops) in the optimised build; the sanitizer build checks the first loop.
-if(INSOLE_SANITIZE)
-  set(_fixed_loops 1)
-else()
-  set(_fixed_loops 3)
-endif()
+# The first mall loop (11 simulated minutes: 259 149 samples, 640 steps) keeps the test short;
+# the whole mall: run_fixed_agree.sh --loops 3 (README "Fixed point"). The QEMU test replays the
+# vectors this test writes.
+set(_fixed_loops 1)
 add_test(NAME fixed_point_agreement_mall
   COMMAND bash ${fixed_script} --insole $<TARGET_FILE:insole> --agree $<TARGET_FILE:insole_fixed_agree>
     --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/mall --loops ${_fixed_loops})
-set_tests_properties(fixed_point_agreement_mall PROPERTIES LABELS unit TIMEOUT 300)
+set_tests_properties(fixed_point_agreement_mall PROPERTIES LABELS unit TIMEOUT 300
+  FIXTURES_SETUP insole_fixed_vectors)
 
 find_program(INSOLE_QEMU_ARM qemu-system-arm)
 find_program(INSOLE_ARM_GXX arm-none-eabi-g++)
 if(INSOLE_QEMU_ARM AND INSOLE_ARM_GXX)
   add_test(NAME qemu_fixed_point_agreement_mall
-    COMMAND bash ${fixed_script} --insole $<TARGET_FILE:insole> --agree $<TARGET_FILE:insole_fixed_agree>
-      --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/qemu --loops 1 --qemu)
-  set_tests_properties(qemu_fixed_point_agreement_mall PROPERTIES LABELS qemu TIMEOUT 900)
+    COMMAND bash ${fixed_script} --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/qemu
+      --vectors ${CMAKE_CURRENT_BINARY_DIR}/mall/mall_fixed.bin)
+  set_tests_properties(qemu_fixed_point_agreement_mall PROPERTIES LABELS qemu TIMEOUT 900
+    FIXTURES_REQUIRED insole_fixed_vectors)
 endif()

@@ -1,4 +1,6 @@
 """tools/plots: every subcommand on small inputs writes a non-empty PNG and reports what it read."""
+import contextlib
+import io
 import json
 import math
 import os
@@ -14,7 +16,23 @@ TRAJ_HEADER = 't,x,y,z,vx,vy,vz,roll,pitch,yaw,stance,qsf'
 DET_HEADER = 't,x,y,valid,psi_mag,psi_gyro,psi_ins,incl,mag_ut,glrt,qsf,iqsf,proposed,applied,innovation'
 
 
+sys.path.insert(0, os.path.join(HERE, '..', '..', 'tools', 'py', 'insole_tools'))
+import plots  # noqa: E402
+
+
 def run(*args):
+    """In-process (matplotlib is imported once: the test stays short on a loaded machine)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = plots.main([str(a) for a in args])
+        except SystemExit as e:
+            rc = e.code
+    return rc, out.getvalue() + err.getvalue()
+
+
+def run_tool(*args):
+    """Through the tools/plots wrapper, as tools/demo calls it."""
     env = dict(os.environ, INSOLE_PYTHON=os.environ.get('INSOLE_PYTHON', sys.executable))
     p = subprocess.run([PLOTS, *map(str, args)], capture_output=True, text=True, env=env, timeout=120)
     return p.returncode, p.stdout + p.stderr
@@ -95,7 +113,7 @@ def test_roc_and_landmarks(inputs):
 
 def test_all(inputs):
     d = inputs / 'figs'
-    rc, log = run('all', '--dir', d, '--truth', inputs / 'truth.csv', '--roc', inputs / 'roc.csv',
+    rc, log = run_tool('all', '--dir', d, '--truth', inputs / 'truth.csv', '--roc', inputs / 'roc.csv',
                   'zupt=%s,%s,%s' % (inputs / 'zupt.csv', inputs / 'det.csv', inputs / 'zupt.json'),
                   'proposed=%s,%s,%s' % (inputs / 'proposed.csv', inputs / 'det.csv', inputs / 'proposed.json'))
     assert rc == 0, log
@@ -111,5 +129,5 @@ def test_bad_input_is_named(inputs):
     assert rc == 3 and 'bad.csv' in log and 'missing column' in log, log
     rc, log = run('landmarks', '-o', inputs / 'x.png', 'zupt=%s' % bad)
     assert rc == 3 and 'not JSON' in log, log
-    rc, _ = run('--help')
-    assert rc == 0
+    rc, log = run_tool('--help')
+    assert rc == 0 and 'landmarks' in log

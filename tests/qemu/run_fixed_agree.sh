@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # Fixed-point detectors against the float ones on the simulated mall.
 #   run_fixed_agree.sh --insole BIN --agree BIN [--source DIR] [--work DIR] [--loops 3] [--seed 1]
-#                      [--qemu] [--build-dir DIR]
+#                      [--qemu] [--build-dir DIR] [--vectors FILE]
 # Simulates the mall (its first LOOPS loops; 3 = the whole scenario), runs insole_fixed_agree on
 # the host (asserts >= 99.9 % agreement of the SHOE decisions over samples and of the proposed
 # GLRT over steps), and with --qemu replays the same vectors on the Cortex-M4 image
 # insole_fw_qemu_fixed under qemu-system-arm -M netduinoplus2, which asserts the same bounds and
-# bit-identity of its fixed-point decisions with the host's.
+# bit-identity of its fixed-point decisions with the host's. --vectors FILE: skip the simulation and
+# the host check and replay FILE (written by an earlier run) on the Cortex-M4.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 src="$(cd "$here/../.." && pwd)"
-insole="" agree="" work="" loops=3 seed=1 qemu=0 build=""
+insole="" agree="" work="" loops=3 seed=1 qemu=0 build="" vectors=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --insole) insole="$2"; shift 2 ;;
@@ -21,19 +22,26 @@ while [ $# -gt 0 ]; do
     --seed) seed="$2"; shift 2 ;;
     --qemu) qemu=1; shift ;;
     --build-dir) build="$2"; shift 2 ;;
+    --vectors) vectors="$2"; shift 2 ;;
     *) echo "run_fixed_agree.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
-[ -n "$insole" ] && [ -n "$agree" ] || { echo "run_fixed_agree.sh: --insole and --agree are required" >&2; exit 2; }
+[ -n "$vectors" ] || { [ -n "$insole" ] && [ -n "$agree" ]; } || { echo "run_fixed_agree.sh: --insole and --agree are required" >&2; exit 2; }
 work="${work:-$(mktemp -d)}"
 mkdir -p "$work"
 
+if [ -n "$vectors" ]; then
+  [ -s "$vectors" ] || { echo "run_fixed_agree.sh: $vectors: no vectors (run without --vectors first)" >&2; exit 1; }
+  cp "$vectors" "$work/mall_fixed.bin"
+  qemu=1
+else
 scen="$work/mall_${loops}loops.json"
 sed "s/\"loops\": 3,/\"loops\": $loops,/" "$src/sim/scenarios/mall.json" > "$scen"
 grep -q "\"loops\": $loops," "$scen" || { echo "run_fixed_agree.sh: could not set loops in mall.json" >&2; exit 1; }
 "$insole" sim "$scen" -o "$work/mall.lcm" --seed "$seed" 2>&1 | grep -v '% simulated' || true
 [ -s "$work/mall.lcm" ] || { echo "run_fixed_agree.sh: insole sim wrote no recording" >&2; exit 1; }
 "$agree" "$work/mall.lcm" --export "$work/mall_fixed.bin"
+fi
 [ "$qemu" = 1 ] || exit 0
 
 build="${build:-$src/build/stm32f405}"
