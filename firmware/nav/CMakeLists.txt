@@ -1,6 +1,7 @@
 # The navigation core: pure numerics, no I/O, no heap after construction, no exceptions, no RTTI.
 add_library(insole_nav STATIC
   src/navigator.cpp
+  src/strict_instantiations.cpp
 )
 target_include_directories(insole_nav PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(insole_nav PUBLIC Eigen3::Eigen PRIVATE insole_warnings)
@@ -9,3 +10,12 @@ target_compile_options(insole_nav PRIVATE
   -Wconversion -Wdouble-promotion -Wsign-conversion)
 # Eigen must not assert through exceptions or allocate behind our back in fixed-size code.
 target_compile_definitions(insole_nav PUBLIC EIGEN_NO_AUTOMATIC_RESIZING EIGEN_MPL2_ONLY)
+
+# clang-tidy on the core (issue 7): the strict-instantiation unit covers every header in both
+# precisions, navigator.cpp the rest; any finding fails (label lint, only when clang-tidy exists).
+find_program(INSOLE_CLANG_TIDY NAMES clang-tidy clang-tidy-14)
+if(INSOLE_CLANG_TIDY AND CMAKE_EXPORT_COMPILE_COMMANDS AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME tidy_nav COMMAND ${PROJECT_SOURCE_DIR}/tools/tidy --build ${CMAKE_BINARY_DIR} --strict
+           ${CMAKE_CURRENT_SOURCE_DIR}/src/strict_instantiations.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/navigator.cpp)
+  set_tests_properties(tidy_nav PROPERTIES LABELS lint TIMEOUT 900)
+endif()

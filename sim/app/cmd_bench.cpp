@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <memory>
 #include <vector>
 
@@ -65,8 +66,19 @@ double median_of(std::vector<double> v) {
 
 enum class Stage { Decode, Fuse, Navigate };
 
-// One pass of the pipeline over the in-memory recording up to `stage`; returns frames/s.
-template <typename S> double pipeline_once(const std::vector<std::uint8_t>& bytes, Stage stage, bool dense) {
+double thread_cpu_s() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+struct Rate {
+    double wall = 0.0, cpu = 0.0;  // frames per wall-clock second, per second of this thread's CPU time
+};
+
+// One pass of the pipeline over the in-memory recording up to `stage`.
+template <typename S> Rate pipeline_once(const std::vector<std::uint8_t>& bytes, Stage stage, bool dense) {
+    const double c0 = thread_cpu_s();
     const auto t0 = std::chrono::steady_clock::now();
     std::uint64_t frames = 0;
     if (stage == Stage::Navigate) {
@@ -94,19 +106,23 @@ template <typename S> double pipeline_once(const std::vector<std::uint8_t>& byte
         g_sink = g_sink + sink;
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return static_cast<double>(frames) / s;
+    const double c = thread_cpu_s() - c0;
+    return {static_cast<double>(frames) / s, static_cast<double>(frames) / c};
 }
 
-template <typename S> double pipeline_rate(const std::vector<std::uint8_t>& bytes, Stage stage, bool dense,
-                                           std::uint64_t reps) {
-    std::vector<double> r;
-    for (std::uint64_t i = 0; i < reps; ++i) r.push_back(pipeline_once<S>(bytes, stage, dense));
-    return median_of(r);
+template <typename S> Rate pipeline_rate(const std::vector<std::uint8_t>& bytes, Stage stage, bool dense,
+                                         std::uint64_t reps) {
+    std::vector<double> w, c;
+    for (std::uint64_t i = 0; i < reps; ++i) {
+        const Rate r = pipeline_once<S>(bytes, stage, dense);
+        w.push_back(r.wall);
+        c.push_back(r.cpu);
+    }
+    return {median_of(w), median_of(c)};
 }
 
-void print_rate(const char* what, double fps) {
-    std::printf("  %-40s %10.0f frames/s  (%7.1f ns/frame, %6.0fx real time at 400 Hz)\n", what, fps, 1e9 / fps,
-                fps / 400.0);
+void print_rate(const char* what, Rate r) {
+    std::printf("  %-38s %9.0f frames/s %7.1f ns/frame | wall %9.0f frames/s\n", what, r.cpu, 1e9 / r.cpu, r.wall);
 }
 
 }  // namespace
@@ -138,9 +154,9 @@ int run_bench(const Args& argv) {
     // Full pipeline on a raw 8-IMU recording held in memory.
     const std::string scenario_name = args.value("--scenario").value_or("straight");
     const std::uint64_t seed = args.count("--seed", 1);
-    const std::vector<std::uint8_t> bytes =
-        simulate_to_memory(world::load_scenario(scenario_name), world::load_board(world::kDefaultBoard), seed,
-                           scratch_recording_path("bench"));
+    std::vector<std::uint8_t> bytes;
+    simulate_to_memory(world::load_scenario(scenario_name), world::load_board(world::kDefaultBoard), seed,
+                       scratch_recording_path("bench"), bytes);
     std::uint64_t frames = 0;
     {
         recording::RecordingReader reader(bytes.data(), bytes.size(), "bench");
@@ -152,24 +168,27 @@ int run_bench(const Args& argv) {
                 "fused and navigated to a pose, one core, median of %llu runs\n",
                 scenario_name.c_str(), static_cast<unsigned long long>(seed), static_cast<unsigned long long>(frames),
                 static_cast<double>(bytes.size()) / 1e6, static_cast<unsigned long long>(reps));
-    const double dec = pipeline_rate<double>(bytes, Stage::Decode, false, reps);
-    const double fus = pipeline_rate<double>(bytes, Stage::Fuse, false, reps);
-    const double pd = pipeline_rate<double>(bytes, Stage::Navigate, false, reps);
-    const double pdd = pipeline_rate<double>(bytes, Stage::Navigate, true, reps);
-    const double pf = pipeline_rate<float>(bytes, Stage::Navigate, false, reps);
-    const double pfd = pipeline_rate<float>(bytes, Stage::Navigate, true, reps);
+    std::printf("  (first per second of this thread's CPU time, which other load barely changes; then per elapsed\n"
+                "   second, the same figure on an idle core; medians of the runs)\n");
+    const Rate dec = pipeline_rate<double>(bytes, Stage::Decode, false, reps);
+    const Rate fus = pipeline_rate<double>(bytes, Stage::Fuse, false, reps);
+    const Rate pd = pipeline_rate<double>(bytes, Stage::Navigate, false, reps);
+    const Rate pdd = pipeline_rate<double>(bytes, Stage::Navigate, true, reps);
+    const Rate pf = pipeline_rate<float>(bytes, Stage::Navigate, false, reps);
+    const Rate pfd = pipeline_rate<float>(bytes, Stage::Navigate, true, reps);
     print_rate("decode only", dec);
     print_rate("decode + fusion (double)", fus);
     print_rate("full pipeline, double", pd);
     print_rate("full pipeline, double, dense F P F^T", pdd);
     print_rate("full pipeline, float", pf);
     print_rate("full pipeline, float, dense F P F^T", pfd);
-    std::printf("  block-sparse / dense: %.2fx (double), %.2fx (float); target 1 000 000 frames/s: %s\n", pd / pdd,
-                pf / pfd, pd >= 1e6 ? "met" : "NOT met");
+    std::printf("  block-sparse / dense (CPU time): %.2fx (double), %.2fx (float); target 1 000 000 frames/s "
+                "(double): %s\n",
+                pd.cpu / pdd.cpu, pf.cpu / pfd.cpu, pd.cpu >= 1e6 ? "met" : "NOT met");
     std::fprintf(stderr,
-                 "insole bench: navigator float %.1f, double %.1f ns/sample; pipeline double %.0f frames/s "
+                 "insole bench: navigator float %.1f, double %.1f ns/sample; pipeline double %.0f frames/CPU-s "
                  "(dense %.0f, %.2fx), float %.0f frames/s (dense %.0f, %.2fx)\n",
-                 f.median_ns, d.median_ns, pd, pdd, pd / pdd, pf, pfd, pf / pfd);
+                 f.median_ns, d.median_ns, pd.cpu, pdd.cpu, pd.cpu / pdd.cpu, pf.cpu, pfd.cpu, pf.cpu / pfd.cpu);
     return cli::kExitOk;
 }
 

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <memory>
 #include <unistd.h>
 #include <vector>
@@ -27,9 +28,11 @@ from the previous chunk. Checked throughout:
   - every N frames: the covariance P is symmetric (max |P - P^T| relative to max |P_ii|) and
     positive definite (a Cholesky LLT of P succeeds);
   - every output: pose, velocity, attitude and variances finite (no NaN, no infinity);
-  - per chunk: the resident set size (/proc/self/statm) stays within 4 MB of its value after the
-    first chunk, and the pipeline throughput of the last quarter of the chunks is at least half
-    that of the first quarter (constant, allowing for a loaded machine).
+  - per chunk: the resident set size (/proc/self/statm): its median over the last quarter of the
+    chunks within 1 MB of the first quarter's and its maximum within 4 MB of chunk 0 (no leak);
+    the pipeline throughput in frames per second of this thread's CPU time (so that a loaded
+    machine does not fake a slowdown): the last quarter's median at least 0.7x the first's.
+    Wall-clock frames/s are printed too.
 Prints a table (R rows spread over the run) and a verdict; exits 1 on any violation.
 
   --hours H         simulated walking time (e.g. 8), or
@@ -54,8 +57,14 @@ std::uint64_t rss_bytes() {
 
 struct ChunkRow {
     std::uint64_t chunk = 0, frames = 0, steps = 0, checks = 0, llt_fail = 0, nonfinite = 0;
-    double end_h = 0.0, fps = 0.0, rss_mb = 0.0, max_asym = 0.0, min_eig_proxy = 0.0;
+    double end_h = 0.0, fps = 0.0, wall_fps = 0.0, rss_mb = 0.0, max_asym = 0.0, min_eig_proxy = 0.0;
 };
+
+double thread_cpu_s() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 template <typename S> bool output_finite(const nav::NavOutput<S>& o) {
     return o.pos.allFinite() && o.vel.allFinite() && o.q.coeffs().allFinite() && o.euler.allFinite() &&
@@ -79,10 +88,12 @@ template <typename S> int soak(double hours, const std::string& scenario_name, s
     const auto wall0 = std::chrono::steady_clock::now();
     double sim_wall = 0.0, pipe_wall = 0.0;
 
+    std::vector<std::uint8_t> bytes;  // one chunk's recording; its buffer is reused
     for (std::uint64_t k = 0; static_cast<double>(last_t_us) * 1e-6 < target_s; ++k) {
         const auto s0 = std::chrono::steady_clock::now();
-        const std::vector<std::uint8_t> bytes = simulate_to_memory(scenario, board, seed0 + k, scratch);
+        simulate_to_memory(scenario, board, seed0 + k, scratch, bytes);
         const auto s1 = std::chrono::steady_clock::now();
+        const double cpu0 = thread_cpu_s();
         const std::string name = scenario_name + " chunk " + std::to_string(k);
         if (!navigator) {
             recording::RecordingReader probe(bytes.data(), bytes.size(), name);
@@ -114,6 +125,7 @@ template <typename S> int soak(double hours, const std::string& scenario_name, s
                 }
             }
         });
+        const double cpu_s = thread_cpu_s() - cpu0;
         const auto s2 = std::chrono::steady_clock::now();
         if (n.outputs == 0) throw std::runtime_error("insole soak: " + name + ": no navigator output");
         t_offset_us = last_t_us + 2500;
@@ -121,7 +133,8 @@ template <typename S> int soak(double hours, const std::string& scenario_name, s
         row.steps = step_count;
         row.end_h = static_cast<double>(last_t_us) * 1e-6 / 3600.0;
         const double pipe_s = std::chrono::duration<double>(s2 - s1).count();
-        row.fps = static_cast<double>(n.frames) / pipe_s;
+        row.fps = static_cast<double>(n.frames) / cpu_s;
+        row.wall_fps = static_cast<double>(n.frames) / pipe_s;
         row.rss_mb = static_cast<double>(rss_bytes()) / 1e6;
         if (k == 0) rss_first = row.rss_mb;
         rss_max = std::max(rss_max, row.rss_mb);
@@ -135,15 +148,17 @@ template <typename S> int soak(double hours, const std::string& scenario_name, s
         chunks.push_back(row);
     }
 
-    // Throughput: median of the first and of the last quarter of the chunks.
+    // Throughput and RSS: medians of the first and of the last quarter of the chunks.
     const std::size_t q = std::max<std::size_t>(1, chunks.size() / 4);
-    const auto median_fps = [&](std::size_t from, std::size_t to) {
+    const auto median_of = [&](std::size_t from, std::size_t to, double ChunkRow::*field) {
         std::vector<double> v;
-        for (std::size_t i = from; i < to; ++i) v.push_back(chunks[i].fps);
+        for (std::size_t i = from; i < to; ++i) v.push_back(chunks[i].*field);
         std::sort(v.begin(), v.end());
         return v[v.size() / 2];
     };
-    const double fps_first = median_fps(0, q), fps_last = median_fps(chunks.size() - q, chunks.size());
+    const std::size_t last_q = chunks.size() - q;
+    const double fps_first = median_of(0, q, &ChunkRow::fps), fps_last = median_of(last_q, chunks.size(), &ChunkRow::fps);
+    const double rss_q1 = median_of(0, q, &ChunkRow::rss_mb), rss_q4 = median_of(last_q, chunks.size(), &ChunkRow::rss_mb);
     double fps_min = chunks[0].fps, fps_max = chunks[0].fps;
     for (const auto& c : chunks) {
         fps_min = std::min(fps_min, c.fps);
@@ -153,31 +168,32 @@ template <typename S> int soak(double hours, const std::string& scenario_name, s
     std::printf("soak: %s chunks (seed %llu + k), %s, covariance checked every %llu frames\n", scenario_name.c_str(),
                 static_cast<unsigned long long>(seed0), sizeof(S) == sizeof(float) ? "float" : "double",
                 static_cast<unsigned long long>(check_every));
-    std::printf("%6s %8s %9s %7s %7s %6s %8s %10s %10s %9s %8s\n", "chunk", "walk_h", "frames", "steps", "checks",
-                "llt!", "nonfin", "max_asym", "min_piv2", "frames/s", "rss_MB");
+    std::printf("%6s %8s %9s %7s %7s %6s %8s %10s %10s %9s %9s %8s\n", "chunk", "walk_h", "frames", "steps", "checks",
+                "llt!", "nonfin", "max_asym", "min_piv2", "cpu_fps", "wall_fps", "rss_MB");
     const std::size_t stride = std::max<std::size_t>(1, (chunks.size() + rows - 1) / std::max<std::uint64_t>(rows, 1));
     for (std::size_t i = 0; i < chunks.size(); ++i) {
         if (i % stride != 0 && i + 1 != chunks.size()) continue;
         const ChunkRow& c = chunks[i];
-        std::printf("%6llu %8.3f %9llu %7llu %7llu %6llu %8llu %10.2e %10.2e %9.0f %8.1f\n",
+        std::printf("%6llu %8.3f %9llu %7llu %7llu %6llu %8llu %10.2e %10.2e %9.0f %9.0f %8.1f\n",
                     static_cast<unsigned long long>(c.chunk), c.end_h, static_cast<unsigned long long>(c.frames),
                     static_cast<unsigned long long>(c.steps), static_cast<unsigned long long>(c.checks),
                     static_cast<unsigned long long>(c.llt_fail), static_cast<unsigned long long>(c.nonfinite),
-                    c.max_asym, c.min_eig_proxy, c.fps, c.rss_mb);
+                    c.max_asym, c.min_eig_proxy, c.fps, c.wall_fps, c.rss_mb);
     }
     const auto& h = navigator->health();
     const double rss_growth = rss_max - rss_first;
     const bool ok_llt = total_llt_fail == 0, ok_nan = total_nonfinite == 0, ok_sym = worst_asym <= asym_bound,
-               ok_rss = rss_growth <= 4.0, ok_fps = fps_last >= 0.5 * fps_first;
+               ok_rss = rss_growth <= 4.0 && rss_q4 - rss_q1 <= 1.0, ok_fps = fps_last >= 0.7 * fps_first;
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     std::printf("covariance: %llu Cholesky checks, %llu failed; max asymmetry %.2e (bound %.0e)%s\n",
                 static_cast<unsigned long long>(total_checks), static_cast<unsigned long long>(total_llt_fail),
                 worst_asym, asym_bound, ok_llt && ok_sym ? "" : "  VIOLATION");
     std::printf("outputs: %llu non-finite%s\n", static_cast<unsigned long long>(total_nonfinite), ok_nan ? "" : "  VIOLATION");
-    std::printf("memory: RSS %.1f MB after chunk 0, max %.1f MB (growth %.2f MB, bound 4)%s\n", rss_first, rss_max,
-                rss_growth, ok_rss ? "" : "  VIOLATION");
-    std::printf("throughput (pipeline only, under the machine's load): min %.0f, max %.0f frames/s; median first "
-                "quarter %.0f, last quarter %.0f (%.2fx)%s\n",
+    std::printf("memory: RSS %.1f MB after chunk 0, max %.1f MB (growth %.2f MB, bound 4); median first quarter "
+                "%.1f, last quarter %.1f MB (bound +1)%s\n",
+                rss_first, rss_max, rss_growth, rss_q1, rss_q4, ok_rss ? "" : "  VIOLATION");
+    std::printf("throughput (pipeline only, frames per CPU second): min %.0f, max %.0f; median first quarter %.0f, "
+                "last quarter %.0f (%.2fx, bound 0.7x)%s\n",
                 fps_min, fps_max, fps_first, fps_last, fps_last / fps_first, ok_fps ? "" : "  VIOLATION");
     std::printf("health: zupt %u, clamped floor %u ceiling %u, rejected %u, time gaps %u, reversals %u, "
                 "heading updates %u\n",

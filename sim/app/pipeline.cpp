@@ -10,15 +10,14 @@
 
 namespace insole::app {
 
-std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
+void read_file_bytes(const std::string& path, std::vector<std::uint8_t>& bytes) {
     std::ifstream in(path, std::ios::binary | std::ios::ate);
     if (!in) throw std::runtime_error(path + ": cannot open for reading");
     const std::streamoff size = in.tellg();
     if (size < 0) throw std::runtime_error(path + ": cannot determine the file size");
-    std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
+    bytes.resize(static_cast<std::size_t>(size));
     in.seekg(0);
     if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) throw std::runtime_error(path + ": read error");
-    return bytes;
 }
 
 std::string scratch_recording_path(const char* tag) {
@@ -26,15 +25,14 @@ std::string scratch_recording_path(const char* tag) {
     return std::string(dir && *dir ? dir : "/tmp") + "/insole-" + tag + "-" + std::to_string(::getpid()) + ".lcm";
 }
 
-std::vector<std::uint8_t> simulate_to_memory(const world::Scenario& scenario, const world::Board& board,
-                                             std::uint64_t seed, const std::string& scratch_path) {
+void simulate_to_memory(const world::Scenario& scenario, const world::Board& board, std::uint64_t seed,
+                        const std::string& scratch_path, std::vector<std::uint8_t>& bytes) {
     world::SimOptions opt;
     opt.seed = seed;
     opt.recording_path = scratch_path;
     world::simulate(scenario, board, opt);
-    std::vector<std::uint8_t> bytes = read_file_bytes(scratch_path);
+    read_file_bytes(scratch_path, bytes);
     std::remove(scratch_path.c_str());
-    return bytes;
 }
 
 }  // namespace insole::app

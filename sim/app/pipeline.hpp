@@ -17,13 +17,14 @@
 
 namespace insole::app {
 
-// The whole file; throws std::runtime_error naming it when it cannot be read.
-std::vector<std::uint8_t> read_file_bytes(const std::string& path);
+// The whole file into `bytes` (its capacity reused); throws std::runtime_error naming the file
+// when it cannot be read.
+void read_file_bytes(const std::string& path, std::vector<std::uint8_t>& bytes);
 
 // Simulates `scenario` on `board` with `seed` into the recording file `scratch_path` (the
-// simulator writes files), reads it back into memory and removes the file.
-std::vector<std::uint8_t> simulate_to_memory(const world::Scenario& scenario, const world::Board& board,
-                                             std::uint64_t seed, const std::string& scratch_path);
+// simulator writes files), reads it back into `bytes` and removes the file.
+void simulate_to_memory(const world::Scenario& scenario, const world::Board& board, std::uint64_t seed,
+                        const std::string& scratch_path, std::vector<std::uint8_t>& bytes);
 
 // A scratch file name in $TMPDIR (or /tmp) unique to this process.
 std::string scratch_recording_path(const char* tag);

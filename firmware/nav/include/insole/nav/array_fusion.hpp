@@ -39,7 +39,7 @@ template <typename S> struct ArrayFusionConfig {
     S mag_ut_per_lsb = S(0.15);         // AK8963, 16-bit output
     S standard_gravity_m_s2 = S(9.80665);
     Mat3<S> mounting_bs[kArrayImuCount];  // sensor (MPU) axes -> body axes, per IMU
-    std::uint8_t asa[kArrayImuCount][3];  // AK8963 fuse-ROM sensitivity adjustment, AK axes
+    std::uint8_t asa[kArrayImuCount][3] = {};  // AK8963 fuse-ROM sensitivity adjustment, AK axes
 
     ArrayFusionConfig() {
         for (int i = 0; i < kArrayImuCount; ++i) {

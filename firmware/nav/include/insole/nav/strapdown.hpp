@@ -72,7 +72,7 @@ inline Vec3<S> mechanize(NominalState<S>& x, const Vec3<S>& f_b, const Vec3<S>& 
     const Vec3<S> f = f_b - x.ba;
     const Vec3<S> a_prev = x.C * f;
     x.C = x.C * pade_rotation<S>((w_b - x.bg) * dt);
-    const Vec3<S> a_n = S(0.5) * (a_prev + x.C * f);
+    Vec3<S> a_n = S(0.5) * (a_prev + x.C * f);
     const Vec3<S> v_prev = x.v;
     x.v += (a_n + g_n) * dt;
     x.p += (v_prev + x.v) * (S(0.5) * dt);
