@@ -6,6 +6,7 @@ add_executable(test_nav_core
   test_navigator.cpp
   test_array_fusion.cpp
   test_mag.cpp
+  test_step_cov.cpp
 )
 target_link_libraries(test_nav_core PRIVATE insole_nav insole_warnings GTest::gtest_main)
 gtest_discover_tests(test_nav_core PROPERTIES LABELS unit)

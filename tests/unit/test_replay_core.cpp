@@ -7,6 +7,8 @@
 #include <new>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "insole/nav/navigator.hpp"
 #include "insole/synth/walk.hpp"
 #include "nav_sample.hpp"
@@ -133,4 +135,97 @@ TEST(ReplayCore, DefaultsServe100To1000Hz) {
         EXPECT_NEAR(static_cast<double>(stance) / static_cast<double>(true_stance), 1.0, 0.1);
         EXPECT_LT(err, 0.01 * dist);
     }
+}
+
+// Step covariance on whole navigator replays of noisy synthetic walks, against the exact truth:
+// every step's covariance positive definite, float close to double, and the NEES of the step
+// errors (dx, dy, dz, dpsi) consistent when the filter's noise matches the walk's.
+namespace {
+struct StepNees {
+    double mean = 0.0;
+    int steps = 0;
+    double min_eig = 1e300, float_rel = 0.0;
+    double comp[4] = {0, 0, 0, 0}, comp_step[4] = {0, 0, 0, 0};
+    double mean_step = 0.0;
+};
+StepNees step_nees(double noise_scale, int seeds) {
+    StepNees r;
+    double sum = 0.0, sum_step = 0.0;
+    for (int seed = 1; seed <= seeds; ++seed) {
+        synth::WalkParams p = walk_params();
+        p.seconds = 40.0;
+        p.seed = static_cast<std::uint64_t>(seed);
+        const std::vector<synth::WalkSample> walk = synth::generate_walk(p);
+        nav::NavConfig cfg;
+        cfg.initial_yaw_rad = p.heading_rad;
+        if (noise_scale > 0.0) {  // else the defaults (inflated for real recordings)
+            cfg.noise.gyro_noise_rad_s = noise_scale * p.gyro_noise_rad_s;
+            cfg.noise.accel_noise_m_s2 = noise_scale * p.accel_noise_m_s2;
+        }
+        nav::Navigator<double> nd(cfg, p.rate_hz);
+        nav::Navigator<float> nf(cfg, p.rate_hz);
+        nav::NavOutput<double> od;
+        nav::NavOutput<float> of;
+        bool have_prev = false;
+        recording::TrajectoryRow prev{};
+        for (const auto& s : walk) {
+            nd.process(app::to_nav_sample<double>(s.imu), od);
+            nf.process(app::to_nav_sample<float>(s.imu), of);
+            if (!od.step_event) continue;
+            if (have_prev) {  // the first step starts at the alignment, not at a truth sample we kept
+                Eigen::Vector4d e;
+                for (int i = 0; i < 3; ++i) e[i] = (s.truth.pos_m[i] - prev.pos_m[i]) - od.step.dp[i];
+                e[3] = std::remainder((s.truth.euler_rad[2] - prev.euler_rad[2]) - od.step.dyaw, 2.0 * M_PI);
+                // The same error in the step frame of the true start heading.
+                const double ty = prev.euler_rad[2], cy = std::cos(ty), sy = std::sin(ty);
+                const double tdx = s.truth.pos_m[0] - prev.pos_m[0], tdy = s.truth.pos_m[1] - prev.pos_m[1];
+                Eigen::Vector4d ef = e;
+                ef[0] = (cy * tdx + sy * tdy) - od.step.dp_step[0];
+                ef[1] = (-sy * tdx + cy * tdy) - od.step.dp_step[1];
+                const Eigen::Matrix4d cs = od.step.cov_step;
+                r.min_eig = std::min(r.min_eig, Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(cs).eigenvalues().minCoeff());
+                sum_step += ef.dot(cs.ldlt().solve(ef));
+                for (int i = 0; i < 4; ++i) r.comp_step[i] += ef[i] * ef[i] / cs(i, i);
+                const Eigen::Matrix4d c = od.step.cov;
+                r.min_eig = std::min(r.min_eig, Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(c).eigenvalues().minCoeff());
+                sum += e.dot(c.ldlt().solve(e));
+                for (int i = 0; i < 4; ++i) r.comp[i] += e[i] * e[i] / c(i, i);
+                ++r.steps;
+                if (of.step_event) {
+                    const Eigen::Vector4d sd = c.diagonal().cwiseSqrt();
+                    r.float_rel = std::max(r.float_rel, ((of.step.cov.cast<double>() - c).cwiseAbs().array() /
+                                                         (sd * sd.transpose()).array()).maxCoeff());
+                }
+            }
+            prev = s.truth;
+            have_prev = true;
+        }
+    }
+    r.mean = sum / r.steps;
+    r.mean_step = sum_step / r.steps;
+    return r;
+}
+}  // namespace
+
+TEST(ReplayCore, StepCovarianceIsConsistentWithTheTruth) {
+    const StepNees matched = step_nees(1.0, 4);
+    const StepNees defaults = step_nees(-1.0, 1);
+    std::printf("step NEES against truth over %d steps (chi2(4) mean 4), filter noise = walk noise: NED %.2f, "
+                "step frame %.2f (per component %.2f %.2f %.2f %.2f); default noise: %.2f / %.2f; min eigenvalue "
+                "%.3g; float vs double %.3g of sigma_i sigma_j\n",
+                matched.steps, matched.mean, matched.mean_step, matched.comp_step[0] / matched.steps,
+                matched.comp_step[1] / matched.steps, matched.comp_step[2] / matched.steps,
+                matched.comp_step[3] / matched.steps, defaults.mean, defaults.mean_step, matched.min_eig,
+                matched.float_rel);
+    RecordProperty("step_nees_step_frame", std::to_string(matched.mean_step));
+    RecordProperty("step_nees_matched", std::to_string(matched.mean));
+    EXPECT_GT(matched.steps, 100);
+    EXPECT_GT(matched.min_eig, 0.0);
+    EXPECT_LT(matched.float_rel, 0.05);
+    // The filter is conservative here (the ZUPT's sigma covers real heel strikes, the walk's stances
+    // are exactly still): the bound is "never overconfident by more than 2x in variance, never
+    // more than 8x too cautious".
+    EXPECT_GT(matched.mean_step, 4.0 / 8.0);
+    EXPECT_LT(matched.mean_step, 4.0 * 2.0);
+    EXPECT_LT(matched.mean, 4.0 * 2.0);
 }

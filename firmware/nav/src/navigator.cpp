@@ -118,6 +118,13 @@ template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutp
             if (dyaw > pi) dyaw -= S(2) * pi;
             if (dyaw < -pi) dyaw += S(2) * pi;
             out.step.dyaw = dyaw;
+            out.step.yaw0 = last_stance_yaw_;
+            const S c0 = std::cos(last_stance_yaw_), s0 = std::sin(last_stance_yaw_);
+            out.step.dp_step = Vec3<S>(c0 * out.step.dp.x() + s0 * out.step.dp.y(),
+                                       -s0 * out.step.dp.x() + c0 * out.step.dp.y(), out.step.dp.z());
+            out.step.cov = ekf_.step_covariance(x_.C);
+            out.step.cov_step = ekf_.step_frame_covariance(x_.C, last_stance_yaw_, out.step.dp_step);
+            ekf_.start_step(x_.C);
             distance_ += out.step.dp.template head<2>().norm();
             last_stance_pos_ = x_.p;
             last_stance_yaw_ = yaw;
@@ -221,6 +228,7 @@ template <typename S> void Navigator<S>::start_navigation() {
     x_.C = dcm_from_euler(roll, pitch, S(cfg_.initial_yaw_rad));
     x_.bg = align_w_sum_ / S(align_n_);
     ekf_.init(cfg_);
+    ekf_.start_step(x_.C);
     last_stance_pos_ = x_.p;
     last_stance_yaw_ = S(cfg_.initial_yaw_rad);
     mode_ = NavMode::Navigating;

@@ -20,6 +20,8 @@ namespace insole::nav {
 
 template <typename S> using MatN = Eigen::Matrix<S, State::size, State::size>;
 template <typename S> using VecN = Eigen::Matrix<S, State::size, 1>;
+template <typename S> using StepMat = Eigen::Matrix<S, StepState::size, StepState::size>;
+template <typename S> using StepCross = Eigen::Matrix<S, State::size, StepState::size>;
 
 enum class UpdateStatus : std::uint8_t {
     Applied = 0,
@@ -56,7 +58,78 @@ public:
         q_bg_rw_ = S(n.gyro_bias_rw_rad_s2 * n.gyro_bias_rw_rad_s2);
         q_ba_rw_ = S(n.accel_bias_rw_m_s3 * n.accel_bias_rw_m_s3);
         counters_ = CovarianceCounters{};
+        X_.setZero();
+        S0_.setZero();
     }
+
+    // Step-wise dead reckoning (OpenShoe). A step's error is r = s_k - s_0 with s = G(C) dx =
+    // (position error, yaw error). The filter keeps the cross-covariance X = E[dx_k s_0^T] from
+    // the step start on, propagated and updated exactly as P (X <- F X, X <- X - K H X), so
+    //   cov(r) = G_k P G_k^T + S_0 - G_k X - (G_k X)^T,   S_0 = G_0 P_0 G_0^T.
+    // Row of the yaw error on eps: psi = atan2(C21, C11), d psi = yaw_row(C) eps.
+    static Eigen::Matrix<S, 1, 3> yaw_row(const Mat3<S>& C) {
+        Eigen::Matrix<S, 1, 3> h(S(0), S(0), S(1));
+        const S c11 = C(0, 0), c21 = C(1, 0), c31 = C(2, 0);
+        const S den = c11 * c11 + c21 * c21;
+        if (den > S(1e-6)) {  // away from pitch +-90 deg, where yaw is undefined
+            h(0, 0) = -c11 * c31 / den;
+            h(0, 1) = -c21 * c31 / den;
+        }
+        return h;
+    }
+
+    // Snapshot at a step start (the stance onset): X = P G_0^T, S_0 = G_0 P G_0^T.
+    void start_step(const Mat3<S>& C) {
+        const Eigen::Matrix<S, 1, 3> h = yaw_row(C);
+        X_ = select_step<State::size>(P_, h).transpose();
+        S0_ = select_step<StepState::size>(X_, h);
+        S0_ = (S(0.5) * (S0_ + S0_.transpose())).eval();
+    }
+
+    // Covariance of the error of (displacement, yaw change) since start_step, NED frame.
+    StepMat<S> step_covariance(const Mat3<S>& C) const {
+        const Eigen::Matrix<S, 1, 3> h = yaw_row(C);
+        const Eigen::Matrix<S, StepState::size, State::size> GP = select_step<State::size>(P_, h);
+        const StepMat<S> Pss = select_step<StepState::size>(GP.transpose(), h);
+        const StepMat<S> GX = select_step<StepState::size>(X_, h);
+        StepMat<S> cov = Pss + S0_ - GX - GX.transpose();
+        return S(0.5) * (cov + cov.transpose());
+    }
+
+    // The same in the step-start heading frame (OpenShoe's step frame: x along the heading at
+    // the step start, y to its right, z down), for d = Rz(psi_0)^T dp_ned. Its error is
+    //   dd = Rz(psi_0)^T d(dp) - dpsi_0 [e_z x] d,
+    // so a common error of the absolute heading drops out; dpsi_0's cross terms come from X and S_0.
+    StepMat<S> step_frame_covariance(const Mat3<S>& C, S psi0, const Vec3<S>& d) const {
+        const StepMat<S> cov = step_covariance(C);
+        const Eigen::Matrix<S, 1, 3> h = yaw_row(C);
+        // cov(r, dpsi_0) = G_k X e_psi - S_0 e_psi
+        const int y = StepState::dpsi.idx;
+        Eigen::Matrix<S, StepState::size, 1> c0;
+        c0.template segment<3>(StepState::dp.idx) = X_.template block<3, 1>(State::pos.idx, y);
+        c0(y) = h.dot(X_.template block<3, 1>(State::att.idx, y));
+        c0 -= S0_.col(y);
+        using std::cos;
+        using std::sin;
+        const S c = cos(psi0), sn = sin(psi0);
+        // T = [Rz^T 0 -[e_z x] d; 0 0 0 1 0] on (r, dpsi_0), [e_z x] d = (-d_y, d_x, 0).
+        Eigen::Matrix<S, StepState::size, StepState::size + 1> T =
+            Eigen::Matrix<S, StepState::size, StepState::size + 1>::Zero();
+        T.template block<2, 2>(0, 0) << c, sn, -sn, c;
+        T(2, 2) = S(1);
+        T(y, y) = S(1);
+        T(0, StepState::size) = d.y();
+        T(1, StepState::size) = -d.x();
+        Eigen::Matrix<S, StepState::size + 1, StepState::size + 1> A;
+        A.template topLeftCorner<StepState::size, StepState::size>() = cov;
+        A.template topRightCorner<StepState::size, 1>() = c0;
+        A.template bottomLeftCorner<1, StepState::size>() = c0.transpose();
+        A(StepState::size, StepState::size) = S0_(y, y);
+        const StepMat<S> out = T * A * T.transpose();
+        return S(0.5) * (out + out.transpose());
+    }
+
+    const StepCross<S>& step_cross() const { return X_; }
 
     // First-order discrete transition matrix, dense (reference and tests).
     static MatN<S> transition(const Mat3<S>& C, const Vec3<S>& a_n, S dt) {
@@ -94,6 +167,10 @@ public:
         P_.template middleRows<3>(v) += A.lazyProduct(P_.template middleRows<3>(e)) +
                                         B.lazyProduct(P_.template middleRows<3>(a));
         P_.template middleRows<3>(e) += B.lazyProduct(P_.template middleRows<3>(g));
+        X_.template middleRows<3>(p) += dt * X_.template middleRows<3>(v);  // X <- F X, same order
+        X_.template middleRows<3>(v) += A.lazyProduct(X_.template middleRows<3>(e)) +
+                                        B.lazyProduct(X_.template middleRows<3>(a));
+        X_.template middleRows<3>(e) += B.lazyProduct(X_.template middleRows<3>(g));
         P_.template middleCols<3>(p) += dt * P_.template middleCols<3>(v);
         P_.template middleCols<3>(v) += P_.template middleCols<3>(e).lazyProduct(A.transpose()) +
                                         P_.template middleCols<3>(a).lazyProduct(B.transpose());
@@ -113,6 +190,7 @@ public:
         MatN<S> Pn = F * P_ * F.transpose();
         Pn.diagonal() += process_noise_diag(dt);
         P_ = Pn;
+        X_ = (F * X_).eval();
         symmetrize();
         clamp();
     }
@@ -130,7 +208,8 @@ public:
             return UpdateStatus::RejectedSingular;
         }
         const Vec3<S> z = -v_est;
-        return commit(Kt, HP, Sm, z, dx);
+        const Eigen::Matrix<S, 3, StepState::size> HX = X_.template middleRows<3>(State::vel.idx);
+        return commit(Kt, HP, Sm, z, dx, HX);
     }
 
     // Scalar update with a general measurement row h (heading aid, magnetic issue).
@@ -145,7 +224,8 @@ public:
         const Eigen::Matrix<S, 1, State::size> Kt = HP / Sm(0, 0);
         Eigen::Matrix<S, 1, 1> zz;
         zz(0, 0) = z;
-        return commit(Kt, HP, Sm, zz, dx);
+        const Eigen::Matrix<S, 1, StepState::size> HX = h * X_;
+        return commit(Kt, HP, Sm, zz, dx, HX);
     }
 
     // Apply an error estimate to the nominal state (feedback); the error state is then zero.
@@ -163,6 +243,16 @@ public:
     VarianceLimits<S>& limits() { return limits_; }
 
 private:
+    // G M for the step selection G = [pos rows; yaw_row on the attitude rows].
+    template <int N>
+    static Eigen::Matrix<S, StepState::size, N> select_step(const Eigen::Matrix<S, State::size, N>& M,
+                                                            const Eigen::Matrix<S, 1, 3>& h) {
+        Eigen::Matrix<S, StepState::size, N> out;
+        out.template middleRows<3>(StepState::dp.idx) = M.template middleRows<3>(State::pos.idx);
+        out.row(StepState::dpsi.idx) = h.lazyProduct(M.template middleRows<3>(State::att.idx));
+        return out;
+    }
+
     void set_block_variance(StateBlock b, S var) {
         P_.block(b.idx, b.idx, b.dof, b.dof).diagonal().setConstant(var);
     }
@@ -171,7 +261,7 @@ private:
     UpdateStatus commit(const Eigen::Matrix<S, M, State::size>& Kt,
                         const Eigen::Matrix<S, M, State::size>& HP,
                         const Eigen::Matrix<S, M, M>& Sm, const Eigen::Matrix<S, M, 1>& z,
-                        VecN<S>& dx) {
+                        VecN<S>& dx, const Eigen::Matrix<S, M, StepState::size>& HX) {
         // Joseph form P - K HP - (K HP)^T + K S K^T, computed on the upper triangle only and
         // mirrored, which also makes the result exactly symmetric.
         const Eigen::Matrix<S, M, State::size> SKt = Sm.lazyProduct(Kt);
@@ -195,6 +285,7 @@ private:
                 P_(j, i) = Pn(i, j);
             }
         }
+        X_ -= Kt.transpose().lazyProduct(HX);  // the step cross-covariance sees the same update
         predicts_since_symmetrize_ = 0;
         clamp();
         dx = Kt.transpose() * z;
@@ -259,6 +350,7 @@ private:
                     // raised variance cannot leave P indefinite.
                     P_.row(i).setZero();
                     P_.col(i).setZero();
+                    X_.row(i).setZero();
                     P_(i, i) = limits_.floor[g];
                     ++counters_.clamped_floor;
                 } else if (P_(i, i) > limits_.ceiling[g]) {
@@ -267,6 +359,7 @@ private:
                     const S s = sqrt(limits_.ceiling[g] / P_(i, i));
                     P_.row(i) *= s;
                     P_.col(i) *= s;
+                    X_.row(i) *= s;
                     ++counters_.clamped_ceiling;
                 }
             }
@@ -276,6 +369,8 @@ private:
     static constexpr int kSymmetrizeEvery = 32;
     MatN<S> P_ = MatN<S>::Identity();
     MatN<S> scratch_ = MatN<S>::Zero();  // candidate P of an update, kept to spare the stack
+    StepCross<S> X_ = StepCross<S>::Zero();  // E[dx s_0^T] since the step start
+    StepMat<S> S0_ = StepMat<S>::Zero();     // cov(s_0)
     int predicts_since_symmetrize_ = 0;
     S q_gyro_ = S(0), q_accel_ = S(0), q_bg_rw_ = S(0), q_ba_rw_ = S(0);
     CovarianceCounters counters_{};

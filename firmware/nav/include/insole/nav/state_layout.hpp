@@ -19,6 +19,14 @@ inline constexpr int size = 15;
 inline constexpr StateBlock all[] = {att, pos, vel, bg, ba};
 }  // namespace State
 
+// The error of one step of step-wise dead reckoning (OpenShoe): displacement since the step start,
+// then heading change; the order of StepEvent::cov.
+namespace StepState {
+inline constexpr StateBlock dp{0, 3};    // position error difference, NED m
+inline constexpr StateBlock dpsi{3, 1};  // yaw error difference, rad
+inline constexpr int size = 4;
+}  // namespace StepState
+
 static_assert(State::ba.idx + State::ba.dof == State::size, "state layout must be contiguous");
 
 }  // namespace insole::nav

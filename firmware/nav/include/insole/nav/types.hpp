@@ -5,6 +5,8 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 
+#include "insole/nav/state_layout.hpp"
+
 namespace insole::nav {
 
 template <typename S> using Vec3 = Eigen::Matrix<S, 3, 1>;
@@ -28,6 +30,18 @@ template <typename S> struct StepEvent {
     std::int64_t t_us = 0;       // time of the stance onset that closed the step
     Vec3<S> dp = Vec3<S>::Zero();  // displacement since the previous stance, NED metres
     S dyaw = S(0);               // heading change since the previous stance, rad
+    S yaw0 = S(0);               // heading at the step start (the previous stance onset), rad
+    // dp in the step-start heading frame (OpenShoe's step frame): x along yaw0, y to its right,
+    // z down. dp = Rz(yaw0) dp_step.
+    Vec3<S> dp_step = Vec3<S>::Zero();
+    // Covariances of the errors of (dp, dyaw) and of (dp_step, dyaw), order StepState (m^2,
+    // m rad, rad^2): the step's own uncertainty, not the growth of the absolute variances. `cov`
+    // includes the heading error at the step start (common to consecutive steps); `cov_step`
+    // does not.
+    Eigen::Matrix<S, StepState::size, StepState::size> cov =
+        Eigen::Matrix<S, StepState::size, StepState::size>::Zero();
+    Eigen::Matrix<S, StepState::size, StepState::size> cov_step =
+        Eigen::Matrix<S, StepState::size, StepState::size>::Zero();
 };
 
 // Counters of everything the filter refused, clamped or repaired.
