@@ -26,7 +26,7 @@ const char kHelp[] = R"(usage: insole can2lcm (--iface IFACE | --candump FILE) [
 
 Bridge the insole CAN protocol (firmware/protocol/insole.dbc) to LCM:
   POSE_POS + POSE_ATT + POSE_VEL of one pose_seq -> INSOLE_POSE (pose_t)
-  STEP                                         -> INSOLE_STEP   (step_t, cov all 0)
+  STEP                                         -> INSOLE_STEP   (step_t; cov, psi0, step frame 0: not on CAN)
   HEALTH (+ HEARTBEAT for mode)                -> INSOLE_HEALTH (health_t)
 pose_t resolution is the CAN one: position 0.01 m, velocity 0.001 m/s, roll/pitch/yaw 0.01 deg
 (yaw wrapped to [-180, 180) deg); the quaternion is rebuilt from roll/pitch/yaw; cov_diag holds

@@ -43,6 +43,9 @@ the array fusion, configured from the "board" object of its INSOLE_INFO json. Ou
                    INSOLE_STEP per step event, INSOLE_HEALTH at 1 Hz of sample time. Sends never
                    wait for a listener; failed sends are counted in the summary
   --pose-hz HZ     decimate INSOLE_POSE to HZ on the sample clock (e.g. 50, the CAN rate)
+  --lcm-batch N    every output on INSOLE_POSE_BATCH / INSOLE_DETECTOR_BATCH, N per message (the
+                   affordable full rate, see `insole lcm-bench`); INSOLE_POSE then at --pose-hz
+                   (default 50) and no per-sample INSOLE_DETECTOR
   --candump-out F  also write the board's CAN stream (protocol Streamer: pose 50 Hz, steps,
                    health + heartbeat 1 Hz) as a candump log, timestamps = sample time
   --speed X        pace the samples at X times real time (1 real time; default 0, as fast as
@@ -219,7 +222,7 @@ void print_summary(const std::string& path, const recording::ReadReport& rep, co
 
 int run_replay(const Args& argv) {
     const cli::ParsedArgs args = cli::parse_args(
-        normalize_lcm_option(argv), {{"--lcm", true}, {"--pose-hz", true}, {"--candump-out", true}, {"--speed", true},
+        normalize_lcm_option(argv), {{"--lcm", true}, {"--pose-hz", true}, {"--lcm-batch", true}, {"--candump-out", true}, {"--speed", true},
         {"--csv", true}, {"--config", true}, {"--method", true}, {"--calib", true}, {"--float"}, {"--double"}});
     if (args.help) {
         std::fputs(kHelp, stdout);
@@ -234,11 +237,14 @@ int run_replay(const Args& argv) {
     extras.pacer = Pacer(parse_speed(args.value("--speed"), 0.0));
     if (const auto url = args.value("--lcm")) {
         PublishOptions opt;
-        opt.pose_hz = args.number("--pose-hz", 0.0);
+        const std::uint64_t batch = args.count("--lcm-batch", 0);
+        if (batch > 10000) throw cli::UsageError("--lcm-batch must be in [0, 10000]");
+        opt.batch = static_cast<int>(batch);
+        opt.pose_hz = args.number("--pose-hz", batch > 0 ? 50.0 : 0.0);
         if (opt.pose_hz < 0.0) throw cli::UsageError("--pose-hz must be >= 0 (0: every output)");
         extras.lcm = std::make_unique<LcmPublisher>(*url, opt);
-    } else if (args.value("--pose-hz")) {
-        throw cli::UsageError("--pose-hz needs --lcm");
+    } else if (args.value("--pose-hz") || args.value("--lcm-batch")) {
+        throw cli::UsageError("--pose-hz and --lcm-batch need --lcm");
     }
     if (const auto f = args.value("--candump-out")) extras.candump = std::make_unique<CandumpSink>(*f);
     const std::uint32_t method = check_method(args.value("--method").value_or("zupt"));

@@ -52,11 +52,34 @@ insole::health_t to_health_msg(std::int64_t t_us, const nav::HealthCounters& c, 
 
 LcmPublisher::LcmPublisher(const std::string& url, PublishOptions opt) : owned_(open_lcm(url)), opt_(opt) {
     lcm_ = owned_.get();
+    reserve_batches();
 }
 
-LcmPublisher::LcmPublisher(lcm::LCM& shared, PublishOptions opt) : lcm_(&shared), opt_(opt) {}
+LcmPublisher::LcmPublisher(lcm::LCM& shared, PublishOptions opt) : lcm_(&shared), opt_(opt) { reserve_batches(); }
 
-LcmPublisher::~LcmPublisher() = default;
+LcmPublisher::~LcmPublisher() { flush(); }
+
+void LcmPublisher::reserve_batches() {
+    if (opt_.batch <= 0) return;
+    pose_batch_.samples.reserve(static_cast<std::size_t>(opt_.batch));
+    detector_batch_.samples.reserve(static_cast<std::size_t>(opt_.batch));
+}
+
+template <typename B> void LcmPublisher::flush_batch(const char* channel, B& batch, std::uint64_t& counter) {
+    if (batch.samples.empty()) return;
+    batch.n = static_cast<std::int32_t>(batch.samples.size());
+    const std::uint64_t failed = counts_.failed;
+    put(channel, batch, counter);
+    if (counts_.failed != failed) counts_.samples_lost += batch.samples.size();  // counted, never silent
+    ++batch.seq;
+    batch.samples.clear();  // keeps the capacity: no allocation in steady state
+}
+
+void LcmPublisher::flush() {
+    flush_batch(protocol::channel::kPoseBatch, pose_batch_, counts_.pose_batch);
+    flush_batch(protocol::channel::kDetectorBatch, detector_batch_, counts_.detector_batch);
+    batched_ = 0;
+}
 
 template <typename T> void LcmPublisher::put(const char* channel, const T& msg, std::uint64_t& counter) {
     const int n = msg.getEncodedSize();
@@ -93,7 +116,13 @@ bool LcmPublisher::health_due(std::int64_t t_us) { return due(t_us, health_start
 std::string LcmPublisher::summary() const {
     return std::to_string(counts_.pose) + " pose, " + std::to_string(counts_.step) + " step, " +
            std::to_string(counts_.detector) + " detector, " + std::to_string(counts_.health) + " health messages" +
-           (counts_.failed ? " (" + std::to_string(counts_.failed) + " sends failed)" : "");
+           (opt_.batch > 0 ? ", " + std::to_string(counts_.pose_batch) + " pose and " +
+                                 std::to_string(counts_.detector_batch) + " detector batches of " +
+                                 std::to_string(opt_.batch)
+                           : std::string()) +
+           (counts_.failed ? " (" + std::to_string(counts_.failed) + " sends failed, " +
+                                 std::to_string(counts_.samples_lost) + " batched samples lost)"
+                           : "");
 }
 
 }  // namespace insole::app

@@ -1,6 +1,7 @@
 // Publishing the navigator's outputs on LCM (channels of firmware/protocol/channels.hpp, types of
 // sim/lcmtypes/): INSOLE_POSE (every output, or decimated to a rate), INSOLE_STEP (one per step
-// event), INSOLE_DETECTOR (every output), INSOLE_HEALTH (1 Hz on the output clock).
+// event), INSOLE_DETECTOR (every output), INSOLE_HEALTH (1 Hz on the output clock); or, with
+// PublishOptions::batch, every output on INSOLE_POSE_BATCH / INSOLE_DETECTOR_BATCH, N per message.
 //
 // Never blocks on listeners: LCM's udpm provider sends UDP datagrams, which go out whether or not
 // anyone listens; a failed send (no route, buffer full) is counted and the run goes on.
@@ -10,8 +11,10 @@
 
 #include "insole/nav/types.hpp"
 
+#include <insole/detector_batch_t.hpp>
 #include <insole/detector_t.hpp>
 #include <insole/health_t.hpp>
+#include <insole/pose_batch_t.hpp>
 #include <insole/pose_t.hpp>
 #include <insole/step_t.hpp>
 
@@ -57,7 +60,6 @@ template <typename S> insole::pose_t to_pose_msg(const nav::NavOutput<S>& o) {
     return m;
 }
 
-// The step covariance is not produced by the core yet: cov is all zeros.
 template <typename S> insole::step_t to_step_msg(const nav::StepEvent<S>& e) {
     insole::step_t m{};
     m.t_us = e.t_us;
@@ -66,6 +68,14 @@ template <typename S> insole::step_t to_step_msg(const nav::StepEvent<S>& e) {
     m.dy = static_cast<double>(e.dp[1]);
     m.dz = static_cast<double>(e.dp[2]);
     m.dpsi = static_cast<double>(e.dyaw);
+    m.psi0 = static_cast<double>(e.yaw0);
+    for (int i = 0; i < 3; ++i) m.step_frame[i] = static_cast<double>(e.dp_step[i]);
+    for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j < 4; ++j) {
+            m.cov[i][j] = static_cast<double>(e.cov(i, j));
+            m.cov_step_frame[i][j] = static_cast<double>(e.cov_step(i, j));
+        }
+    }
     return m;
 }
 
@@ -90,10 +100,16 @@ insole::health_t to_health_msg(std::int64_t t_us, const nav::HealthCounters& c, 
 struct PublishOptions {
     double pose_hz = 0.0;         // 0: every output; else at most this rate on the output clock
     bool pose = true, step = true, detector = true, health = true;
+    // > 0: every output goes on INSOLE_POSE_BATCH / INSOLE_DETECTOR_BATCH, `batch` per message
+    // (the full rate at one datagram per `batch` samples); INSOLE_POSE then runs at pose_hz and
+    // INSOLE_DETECTOR is not sent per sample.
+    int batch = 0;
 };
 
 struct PublishCounts {
     std::uint64_t pose = 0, step = 0, detector = 0, health = 0, failed = 0;
+    std::uint64_t pose_batch = 0, detector_batch = 0;  // batch messages sent
+    std::uint64_t samples_lost = 0;                    // samples inside batches that failed to send
 };
 
 class LcmPublisher {
@@ -111,7 +127,13 @@ public:
                    std::uint8_t imu_fault = 0) {
         if (opt_.pose && pose_due(o.t_us)) publish_pose(to_pose_msg(o));
         if (opt_.step && o.step_event) publish_step(to_step_msg(o.step));
-        if (opt_.detector) publish_detector(to_detector_msg(o));
+        if (opt_.batch > 0) {
+            if (opt_.pose) pose_batch_.samples.push_back(to_pose_msg(o));
+            if (opt_.detector) detector_batch_.samples.push_back(to_detector_msg(o));
+            if (++batched_ >= opt_.batch) flush();
+        } else if (opt_.detector) {
+            publish_detector(to_detector_msg(o));
+        }
         if (opt_.health && health_due(o.t_us)) publish_health(to_health_msg(o.t_us, h, o.mode, imu_alive, imu_fault));
     }
 
@@ -119,6 +141,8 @@ public:
     void publish_step(const insole::step_t& m);
     void publish_detector(const insole::detector_t& m);
     void publish_health(const insole::health_t& m);
+    // Sends the partly filled batches (also done by the destructor); nothing is held back.
+    void flush();
 
     const PublishCounts& counts() const { return counts_; }
     std::string summary() const;  // "N pose, N step, N detector, N health messages (N failed)"
@@ -127,12 +151,17 @@ private:
     bool pose_due(std::int64_t t_us);
     bool health_due(std::int64_t t_us);
     template <typename T> void put(const char* channel, const T& msg, std::uint64_t& counter);
+    template <typename B> void flush_batch(const char* channel, B& batch, std::uint64_t& counter);
+    void reserve_batches();
 
     std::unique_ptr<lcm::LCM> owned_;
     lcm::LCM* lcm_ = nullptr;
     PublishOptions opt_;
     PublishCounts counts_{};
     std::vector<std::uint8_t> buf_;
+    insole::pose_batch_t pose_batch_{};
+    insole::detector_batch_t detector_batch_{};
+    int batched_ = 0;
     bool pose_started_ = false, health_started_ = false;
     std::int64_t next_pose_us_ = 0, next_health_us_ = 0;
 };

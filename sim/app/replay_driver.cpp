@@ -44,7 +44,10 @@ void ReplayExtras::finish(const char* who) {
         candump->close();
         std::fprintf(stderr, "%s: candump: %zu CAN frames written\n", who, candump->frames());
     }
-    if (lcm) std::fprintf(stderr, "%s: lcm: published %s\n", who, lcm->summary().c_str());
+    if (lcm) {
+        lcm->flush();  // the last, partly filled batch is sent before it is counted
+        std::fprintf(stderr, "%s: lcm: published %s\n", who, lcm->summary().c_str());
+    }
 }
 
 namespace {
@@ -53,8 +56,11 @@ const char kBenchHelp[] = R"(usage: insole lcm-bench [--lcm URL] [--samples N] [
 
 Replay throughput of Navigator<double> on a synthetic walk held in memory, without publishing
 and with LCM publishing of INSOLE_POSE and INSOLE_DETECTOR at the full output rate (plus
-INSOLE_STEP per step and INSOLE_HEALTH at 1 Hz), as `insole replay --lcm --speed 0` does. Prints
-the median samples per second of each and the overhead. A figure, not a test (target: within 10 %).
+INSOLE_STEP per step and INSOLE_HEALTH at 1 Hz), as `insole replay --lcm --speed 0` does; then
+with pose at 50 Hz only, and with every sample in INSOLE_POSE_BATCH / INSOLE_DETECTOR_BATCH
+messages of 10, 40 and 100 samples (`--lcm-batch N`; failed sends and lost samples are printed).
+Prints the median samples per second of each and the overhead. A figure, not a test (target:
+within 10 %).
 
   --lcm URL         where to publish (default udpm://239.255.76.67:7667?ttl=0, never leaves the host)
   --samples N       samples per run (default 100000, at least 1200)
@@ -110,11 +116,26 @@ int run_lcm_bench(const Args& argv_in) {
     can_rate.pose_hz = 50.0;
     can_rate.detector = false;
     LcmPublisher pub50(url, can_rate);
+    // Full rate in batches: every sample on INSOLE_POSE_BATCH / INSOLE_DETECTOR_BATCH, INSOLE_POSE
+    // at 50 Hz for the monitor (what `insole replay --lcm --lcm-batch N` sends).
+    const int kBatches[] = {10, 40, 100};
+    std::vector<std::unique_ptr<LcmPublisher>> batched;
+    for (int n : kBatches) {
+        PublishOptions o;
+        o.pose_hz = 50.0;
+        o.batch = n;
+        batched.push_back(std::make_unique<LcmPublisher>(url, o));
+    }
     std::vector<double> plain, published, published50;
+    std::vector<std::vector<double>> published_batch(batched.size());
     for (std::uint64_t r = 0; r < reps; ++r) {
         plain.push_back(run_once(input, p.rate_hz, nullptr));
         published.push_back(run_once(input, p.rate_hz, &pub));
         published50.push_back(run_once(input, p.rate_hz, &pub50));
+        for (std::size_t i = 0; i < batched.size(); ++i) {
+            published_batch[i].push_back(run_once(input, p.rate_hz, batched[i].get()));
+            batched[i]->flush();
+        }
     }
     const double a = median(plain), b = median(published), c = median(published50);
     const double overhead = 100.0 * (a / b - 1.0);
@@ -129,6 +150,14 @@ int run_lcm_bench(const Args& argv_in) {
                 overhead, overhead <= 10.0 ? "met" : "NOT met", (1e9 / b - 1e9 / a) / msgs_per_sample);
     std::printf("  pose 50 Hz, no detector   %10.0f samples/s  (%.1f ns/sample, %+.1f %%; the CAN stream's rates)\n",
                 c, 1e9 / c, 100.0 * (a / c - 1.0));
+    for (std::size_t i = 0; i < batched.size(); ++i) {
+        const double v = median(published_batch[i]);
+        const PublishCounts& k = batched[i]->counts();
+        std::printf("  full rate, batches of %-3d %10.0f samples/s  (%.1f ns/sample, %+.1f %%: %s; pose 50 Hz; "
+                    "%llu failed sends, %llu samples lost)\n",
+                    kBatches[i], v, 1e9 / v, 100.0 * (a / v - 1.0), 100.0 * (a / v - 1.0) <= 10.0 ? "met" : "NOT met",
+                    static_cast<unsigned long long>(k.failed), static_cast<unsigned long long>(k.samples_lost));
+    }
     std::fprintf(stderr, "insole lcm-bench: %.0f samples/s plain, %.0f with LCM (%+.1f %%), %s\n", a, b, overhead,
                  pub.summary().c_str());
     return cli::kExitOk;

@@ -153,6 +153,22 @@ def with_retries(run_once, complete):
     pytest.fail('every one of %d attempts lost datagrams: %s' % (ATTEMPTS, loss))
 
 
+def logged_run(netns, log, cmd):
+    """Runs `cmd` in the namespace while the stock lcm-logger records the bus into `log`."""
+    # lcm-logger 1.3.1 rejects its documented short option -l: the long form works everywhere.
+    logger = subprocess.Popen(netns + [LOGGER, '--lcm-url=' + URL_RX, '-f', log], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(1.0)  # lcm-logger prints nothing when it is ready
+        r = subprocess.run(netns + cmd, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        time.sleep(1.0)
+    finally:
+        logger.send_signal(signal.SIGINT)
+        logger.communicate(timeout=30)
+    return r
+
+
 def test_lcm_logger_records_replay_and_python_decodes_it(netns, walk):
     need(LOGGER, 'lcm-logger')
     d, rec, rows = walk
@@ -163,18 +179,7 @@ def test_lcm_logger_records_replay_and_python_decodes_it(netns, walk):
 
     def once(i):
         log = str(d / ('replay%d.lcmlog' % i))
-        # lcm-logger 1.3.1 rejects its documented short option -l: the long form works everywhere.
-        logger = subprocess.Popen(netns + [LOGGER, '--lcm-url=' + URL_RX, '-f', log], stdout=subprocess.PIPE,
-                                  stderr=subprocess.PIPE, text=True)
-        try:
-            time.sleep(1.0)  # lcm-logger prints nothing when it is ready
-            r = subprocess.run(netns + [BIN, 'replay', rec, '--lcm', URL, '--speed', '1', '--csv', str(d / 'r1.csv')],
-                               capture_output=True, text=True, timeout=120)
-            assert r.returncode == 0, r.stderr
-            time.sleep(1.0)
-        finally:
-            logger.send_signal(signal.SIGINT)
-            logger.communicate(timeout=30)
+        r = logged_run(netns, log, [BIN, 'replay', rec, '--lcm', URL, '--speed', '1', '--csv', str(d / 'r1.csv')])
         print(r.stderr)
         assert 'published %d pose, 5 step, %d detector, %d health' % (len(rows), len(rows), n_health) in r.stderr
         got = {k: [] for k in types}
@@ -202,6 +207,53 @@ def test_lcm_logger_records_replay_and_python_decodes_it(netns, walk):
     t_health = [m.t_us for m in got['INSOLE_HEALTH']]
     assert all(b - a == 1000000 for a, b in zip(t_health, t_health[1:]))
     assert got['INSOLE_HEALTH'][-1].mode == 1 and got['INSOLE_HEALTH'][-1].zupt_updates > 0
+
+
+def test_lcm_batched_full_rate_channels_decode_in_python(netns, walk):
+    """`--lcm-batch 40`: every sample on INSOLE_POSE_BATCH / INSOLE_DETECTOR_BATCH, gapless batch
+    numbers, the trajectory equal to the CSV; INSOLE_POSE at 50 Hz; steps with a positive definite
+    covariance in both frames."""
+    need(LOGGER, 'lcm-logger')
+    d, rec, rows = walk
+    sys.path.insert(0, LCMPY)
+    from insole import pose_t, step_t, detector_t, health_t, pose_batch_t, detector_batch_t
+    types = {'INSOLE_POSE': pose_t, 'INSOLE_STEP': step_t, 'INSOLE_HEALTH': health_t,
+             'INSOLE_POSE_BATCH': pose_batch_t, 'INSOLE_DETECTOR_BATCH': detector_batch_t}
+    nb = (len(rows) + 39) // 40
+
+    def once(i):
+        log = str(d / ('batch%d.lcmlog' % i))
+        r = logged_run(netns, log, [BIN, 'replay', rec, '--lcm', URL, '--lcm-batch', '40', '--speed', '4'])
+        assert '%d pose and %d detector batches of 40' % (nb, nb) in r.stderr, r.stderr
+        got = {k: [] for k in types}
+        for ev in lcm.EventLog(log, 'r'):
+            assert ev.channel in types, 'unexpected channel %s' % ev.channel
+            got[ev.channel].append(types[ev.channel].decode(ev.data))
+        return got
+
+    def complete(got):
+        want = {'INSOLE_POSE_BATCH': nb, 'INSOLE_DETECTOR_BATCH': nb, 'INSOLE_STEP': 5}
+        lost = ['%s %d of %d' % (k, len(got[k]), n) for k, n in want.items() if len(got[k]) != n]
+        return ', '.join(lost) if lost else None
+
+    got = with_retries(once, complete)
+    for ch in ('INSOLE_POSE_BATCH', 'INSOLE_DETECTOR_BATCH'):
+        assert [b.seq for b in got[ch]] == list(range(nb))
+        assert all(b.n == len(b.samples) for b in got[ch])
+    poses = [[m.t_us] + list(m.position) + list(m.velocity) + list(m.euler) + [int(m.stance)]
+             for b in got['INSOLE_POSE_BATCH'] for m in b.samples]
+    compare_full_precision(poses, rows)
+    assert [m.t_us for b in got['INSOLE_DETECTOR_BATCH'] for m in b.samples] == [p[0] for p in poses]
+    t_pose = [m.t_us for m in got['INSOLE_POSE']]
+    assert len(t_pose) == pytest.approx(SECONDS * 50, abs=2)
+    assert all(b - a == 20000 for a, b in zip(t_pose, t_pose[1:]))
+    import numpy as np
+    for m in got['INSOLE_STEP']:
+        for c in (np.array(m.cov), np.array(m.cov_step_frame)):
+            assert np.allclose(c, c.T)
+            assert np.linalg.eigvalsh(c).min() > 0
+        fwd = math.cos(m.psi0) * m.dx + math.sin(m.psi0) * m.dy
+        assert m.step_frame[0] == pytest.approx(fwd, abs=1e-9)
 
 
 def test_lcm_logplayer_into_insole_live_matches_offline_replay(netns, walk):

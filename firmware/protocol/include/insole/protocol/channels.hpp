@@ -10,5 +10,7 @@ inline constexpr const char* kPose = "INSOLE_POSE";          // pose_t, every na
 inline constexpr const char* kStep = "INSOLE_STEP";          // step_t, one per step event
 inline constexpr const char* kDetector = "INSOLE_DETECTOR";  // detector_t, stance/QSF statistics
 inline constexpr const char* kHealth = "INSOLE_HEALTH";      // health_t, counters and IMU bits
+inline constexpr const char* kPoseBatch = "INSOLE_POSE_BATCH";          // pose_batch_t, every output, n per message
+inline constexpr const char* kDetectorBatch = "INSOLE_DETECTOR_BATCH";  // detector_batch_t, likewise
 
 }  // namespace insole::protocol::channel
