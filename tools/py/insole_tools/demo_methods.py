@@ -1,0 +1,106 @@
+"""The demo's figure and table: every heading method's trajectory against the truth, with the
+landmarks, and a metrics table from `insole eval --json`.
+
+    demo_methods.py --truth TRUTH.csv --run NAME=TRAJ.csv=EVAL.json [--run ...] --png OUT.png
+                    --table OUT.md [--landmarks L.csv] [--title TEXT]
+
+The table (Markdown, also printed) has per method: landmark error mean / max, final heading error,
+final position error (m and % of the distance). Trajectories are drawn every 10th row.
+"""
+import argparse
+import itertools
+import json
+import os
+import sys
+
+import numpy as np
+
+
+def load_xy(path, every=10):
+    """x, y of every `every`-th row of a trajectory CSV (a 2.5 km walk is 0.8 M rows)."""
+    try:
+        with open(path) as f:
+            names = f.readline().strip().split(',')
+            cols = [names.index(c) for c in ('x', 'y')]
+            a = np.loadtxt(itertools.islice(f, 0, None, every), delimiter=',', usecols=cols, ndmin=2)
+    except (OSError, ValueError) as exc:
+        sys.exit('demo_methods: %s: %s' % (path, exc))
+    if a.size == 0:
+        sys.exit('demo_methods: %s: no rows' % path)
+    return a
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--truth', required=True)
+    ap.add_argument('--run', action='append', required=True, metavar='NAME=TRAJ=EVAL')
+    ap.add_argument('--png', required=True)
+    ap.add_argument('--table', required=True)
+    ap.add_argument('--landmarks')
+    ap.add_argument('--title', default='')
+    a = ap.parse_args()
+    runs = []
+    for spec in a.run:
+        parts = spec.split('=')
+        if len(parts) != 3:
+            sys.exit('demo_methods: --run wants NAME=TRAJ.csv=EVAL.json, got %r' % spec)
+        try:
+            with open(parts[2]) as f:
+                ev = json.load(f)
+        except (OSError, ValueError) as exc:
+            sys.exit('demo_methods: %s: %s' % (parts[2], exc))
+        runs.append((parts[0], parts[1], ev))
+
+    rows = ['| method | landmark mean (m) | landmark max (m) | final heading error (deg) | final error (m) | final error (% of distance) |',
+            '|---|---|---|---|---|---|']
+    for name, _, ev in runs:
+        rows.append('| %s | %.2f | %.2f | %+.2f | %.2f | %.2f |' % (
+            name, ev['landmark_mean_m'], ev['landmark_max_m'], ev['final_heading_error_deg'],
+            ev['final_error_m'], ev['final_error_pct']))
+    dist = runs[0][2].get('distance_m', float('nan'))
+    table = '\n'.join(rows) + '\n\n%.0f m walked, %d landmark crossings.\n' % (
+        dist, len(runs[0][2].get('landmark_crossings', [])))
+    with open(a.table, 'w') as f:
+        f.write(table)
+    print(table, end='')
+
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    truth = load_xy(a.truth)
+    lm_path = a.landmarks or os.path.splitext(a.truth)[0] + '_landmarks.csv'
+    lms = None
+    if os.path.exists(lm_path):
+        import csv
+        with open(lm_path, newline='') as f:
+            lms = [(r['landmark'], float(r['x']), float(r['y'])) for r in csv.DictReader(f)]
+    n = len(runs)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.6), squeeze=False)
+    for ax, (name, traj, ev) in zip(axes[0], runs):
+        est = load_xy(traj)
+        # NED: x north, y east; plot east to the right, north up.
+        ax.plot(truth[:, 1], truth[:, 0], color='0.6', lw=1.0, label='truth')
+        ax.plot(est[:, 1], est[:, 0], lw=0.8, label=name)
+        if lms:
+            seen = set()
+            for lname, x, y in lms:
+                if lname in seen:
+                    continue
+                seen.add(lname)
+                ax.plot(y, x, 'k^', ms=4)
+        ax.set_title('%s: landmarks %.1f m, heading %+.1f deg' % (name, ev['landmark_mean_m'],
+                                                                 ev['final_heading_error_deg']), fontsize=9)
+        ax.set_aspect('equal', adjustable='datalim')
+        ax.set_xlabel('east (m)')
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel('north (m)')
+    axes[0][0].legend(loc='best', fontsize=8)
+    if a.title:
+        fig.suptitle(a.title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(a.png, dpi=110)
+    print('demo_methods: wrote %s and %s' % (a.png, a.table), file=sys.stderr)
+
+
+if __name__ == '__main__':
+    main()
