@@ -130,7 +130,7 @@ template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutp
             if (dyaw < -pi) dyaw += S(2) * pi;
             out.step.dyaw = dyaw;
             out.step.yaw0 = last_stance_yaw_;
-            const S c0 = std::cos(last_stance_yaw_), s0 = std::sin(last_stance_yaw_);
+            const S c0 = detmath::cos(last_stance_yaw_), s0 = detmath::sin(last_stance_yaw_);
             out.step.dp_step = Vec3<S>(c0 * out.step.dp.x() + s0 * out.step.dp.y(),
                                        -s0 * out.step.dp.x() + c0 * out.step.dp.y(), out.step.dp.z());
             out.step.cov = ekf_.step_covariance(x_.C);

@@ -12,6 +12,7 @@
 #include <cmath>
 
 #include "insole/nav/config.hpp"
+#include "insole/nav/detmath.hpp"
 #include "insole/nav/state_layout.hpp"
 #include "insole/nav/strapdown.hpp"
 #include "insole/nav/types.hpp"
@@ -110,9 +111,7 @@ public:
         c0.template segment<3>(StepState::dp.idx) = X_.template block<3, 1>(State::pos.idx, y);
         c0(y) = h.dot(X_.template block<3, 1>(State::att.idx, y));
         c0 -= S0_.col(y);
-        using std::cos;
-        using std::sin;
-        const S c = cos(psi0), sn = sin(psi0);
+        const S c = detmath::cos(psi0), sn = detmath::sin(psi0);
         // T = [Rz^T 0 -[e_z x] d; 0 0 0 1 0] on (r, dpsi_0), [e_z x] d = (-d_y, d_x, 0).
         Eigen::Matrix<S, StepState::size, StepState::size + 1> T =
             Eigen::Matrix<S, StepState::size, StepState::size + 1>::Zero();
