@@ -118,6 +118,31 @@ TEST(QsfDetector, ProposedPassesTurnsIqsfDoesNot) {
     EXPECT_FALSE(d.push(0.0, 0.0, 1.1, 49.0).ready);
 }
 
+// The statistics behind the decisions (what `insole roc` sweeps) agree with the decisions.
+TEST(QsfDetector, StatisticsMatchDecisions) {
+    nav::MagConfig mc;
+    nav::QsfDetector<double> d;
+    d.configure(mc);
+    nav::QsfDecision<double> r;
+    const double mags[] = {49.0, 49.2, 49.5, 49.4, 52.0};
+    for (int k = 0; k < 5; ++k) {
+        r = d.push(0.1 + 0.01 * k, 0.1, 1.1, mags[k]);
+        if (!r.ready) continue;
+        EXPECT_EQ(r.qsf, r.qsf_stat < mc.qsf_mag_rate_ut);
+        EXPECT_EQ(r.iqsf, r.iqsf_stat < 1.0);
+        EXPECT_EQ(r.proposed, r.glrt < mc.gamma);
+    }
+    EXPECT_NEAR(r.qsf_stat, 2.6, 1e-9);                    // the 49.4 -> 52.0 step
+    EXPECT_NEAR(r.iqsf_stat, 2.6 / mc.qsf_mag_rate_ut, 1e-9);
+    EXPECT_FALSE(r.qsf);
+    d.reset();
+    for (int k = 0; k < 5; ++k) r = d.push(0.0, 0.0, 1.1, k == 4 ? std::nan("") : 49.0);
+    EXPECT_TRUE(r.ready);
+    EXPECT_FALSE(r.qsf);   // a NaN fails every test
+    EXPECT_FALSE(r.iqsf);
+    EXPECT_FALSE(r.proposed);
+}
+
 // Walk simulator for the navigator: stance 0.3 s, swing 0.7 s (1 m forward) at 400 Hz, mag at
 // 100 Hz from a fixed earth field, optional disturbance.
 struct Walk {

@@ -21,6 +21,8 @@ template <typename S> struct QsfDecision {
     bool iqsf = false;
     bool proposed = false;
     S glrt = S(0);          // T_n of the proposed test (0 until ready)
+    S qsf_stat = S(0);      // max |d|m|| over the window, uT (QSF passes when < its threshold)
+    S iqsf_stat = S(0);     // max over the window of each iQSF rate / its threshold (passes when < 1)
     bool passed(HeadingAid aid) const {
         switch (aid) {
             case HeadingAid::Qsf: return qsf;
@@ -68,8 +70,7 @@ public:
         QsfDecision<S> d;
         if (n_ < w_ + 1u) return d;
         d.ready = true;
-        bool qsf = true, iqsf = true;
-        S t = S(0);
+        S t = S(0), qmax = S(0), imax = S(0);
         using std::fabs;
         for (std::uint32_t k = 0; k < w_; ++k) {
             const Step& cur = at(k);       // k steps back from the newest
@@ -80,12 +81,18 @@ public:
             const S dpsi_g = wrap_pi(cur.psi_g - prev.psi_g);
             const S dk = wrap_pi(wrap_pi(cur.psi_mag - cur.psi_g) - wrap_pi(prev.psi_mag - prev.psi_g));
             t += dk * dk * inv_var_psi_ + dincl * dincl * inv_var_incl_ + dmag * dmag * inv_var_mag_;
-            if (!(fabs(dmag) < qsf_mag_)) qsf = false;
-            if (!(fabs(dmag) < qsf_mag_ && fabs(dpsi_mag) < iqsf_psi_ && fabs(dpsi_g) < iqsf_gyro_)) iqsf = false;
+            const S r_mag = fabs(dmag) / qsf_mag_, r_psi = fabs(dpsi_mag) / iqsf_psi_, r_g = fabs(dpsi_g) / iqsf_gyro_;
+            const S r = r_mag > r_psi ? (r_mag > r_g ? r_mag : r_g) : (r_psi > r_g ? r_psi : r_g);
+            if (!(fabs(dmag) <= qmax)) qmax = fabs(dmag);
+            if (!(r <= imax)) imax = r;
         }
+        using std::isnan;
+        if (isnan(t)) qmax = imax = S(1e30);  // a NaN anywhere (t sums every term) fails every test
         d.glrt = t / S(w_);
-        d.qsf = qsf;
-        d.iqsf = iqsf;
+        d.qsf_stat = qmax;
+        d.iqsf_stat = imax;
+        d.qsf = qmax < qsf_mag_;
+        d.iqsf = imax < S(1);
         d.proposed = d.glrt < gamma_;
         return d;
     }
