@@ -19,6 +19,8 @@ int run_bench(const Args& args);
 int run_sim(const Args& args);
 int run_eval(const Args& args);
 int run_calibrate(const Args& args);
+int run_roc(const Args& args);        // cmd_roc.cpp
+int run_mag_noise(const Args& args);  // cmd_roc.cpp
 
 // calib.json of `insole calibrate`; throws std::runtime_error with the reason when invalid.
 nav::MagCalibration<double> load_mag_calibration(const std::string& path);
