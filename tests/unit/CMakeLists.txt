@@ -29,4 +29,7 @@ if(TARGET insole)
   add_test(NAME mag_sim_calibration_and_office
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_sim.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/mag_sim)
   set_tests_properties(mag_sim_calibration_and_office PROPERTIES LABELS unit TIMEOUT 300)
+  add_test(NAME mag_roc_mall_short
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_roc.sh $<TARGET_FILE:insole> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mag_roc)
+  set_tests_properties(mag_roc_mall_short PROPERTIES LABELS unit TIMEOUT 300)
 endif()

@@ -45,17 +45,23 @@ struct MagConfig {
     double declination_rad = 0.0;          // D, added to the magnetic heading
     double min_field_ut = 10.0;            // plausible |m| of the stance mean (else rejected:
     double max_field_ut = 200.0;           //   saturated, overflowed or a dead sensor)
-    // Proposed GLRT noise model (per step) and threshold.
-    double sigma_psi_rad = 2.0 * 3.14159265358979323846 / 180.0;
-    double sigma_incl_rad = 0.5 * 3.14159265358979323846 / 180.0;
-    double sigma_mag_ut = 0.5;
-    double gamma = 5.64;                   // chi2_{3W}(0.95) / W for W = 3 (provisional, no ROC yet)
+    // Proposed GLRT noise model (per step) and threshold: the sigmas are 'insole mag-noise' on
+    // the labelled quasi-static stances of simulated mall and office (0.90/1.05 deg,
+    // 0.35/0.41 deg, 0.23/0.27 uT, rounded up); gamma is the ROC point Pfa <= 0.05 of
+    // 'insole roc' on mall + office at W = 3 (7.65; README "Magnetic heading").
+    double sigma_psi_rad = 1.0 * 3.14159265358979323846 / 180.0;
+    double sigma_incl_rad = 0.4 * 3.14159265358979323846 / 180.0;
+    double sigma_mag_ut = 0.25;
+    double gamma = 7.5;
     // QSF / iQSF thresholds (per-step rates).
     double qsf_mag_rate_ut = 1.0;
     double iqsf_heading_rate_rad = 2.0 * 3.14159265358979323846 / 180.0;
     double iqsf_gyro_rate_rad = 2.0 * 3.14159265358979323846 / 180.0;
     // Heading measurement.
-    double heading_sigma_rad = 3.0 * 3.14159265358979323846 / 180.0;
+    // Not the 1.4 deg RMS of a single detected stance's magnetic heading: its error is correlated
+    // over tens of metres and the filter's yaw process noise (sized for real gyros) is ~100x the
+    // drift of simulated ones, so a small sigma over-weights each stance (README "Magnetic heading").
+    double heading_sigma_rad = 20.0 * 3.14159265358979323846 / 180.0;
     double gate_chi2 = 6.63;               // innovation gate, chi2(1) at 99 %
 };
 

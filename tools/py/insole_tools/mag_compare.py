@@ -1,0 +1,84 @@
+"""Table of the magnetic-heading comparison written by tools/mag-compare.
+
+For each scenario and method: mean and max landmark error over the seeds, mean |final heading
+error|, stances where the heading aid fired and their precision against the simulator's truth
+label (the truth CSV's qsf column at the fired row's time), then each detector's ROC summary.
+"""
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+METHODS = ("zupt", "qsf", "iqsf", "proposed")
+
+
+def fired_precision(traj, truth):
+    t, q = np.loadtxt(traj, delimiter=",", skiprows=1, usecols=(0, 11), unpack=True)
+    ft = t[q > 0.5]
+    if ft.size == 0:
+        return 0, float("nan")
+    tt, tq = np.loadtxt(truth, delimiter=",", skiprows=1, usecols=(0, 11), unpack=True)
+    # The aid fires on the first row after the stance; the stance it used ended just before.
+    i = np.clip(np.searchsorted(tt, ft - 0.1), 0, tt.size - 1)
+    return int(ft.size), float(np.mean(tq[i] > 0.5))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--dir", required=True)
+    ap.add_argument("--scenarios", default="mall office")
+    ap.add_argument("--seeds", type=int, default=5)
+    a = ap.parse_args()
+    out = []
+    for sc in a.scenarios.split():
+        out.append(f"\n{sc}, seeds 1-{a.seeds}\n")
+        out.append("| method | landmark mean (m) | landmark max (m) | per-seed means (m) | |final heading err| (deg) | aid fired / seed | precision |")
+        out.append("|---|---|---|---|---|---|---|")
+        base = {}
+        for m in METHODS:
+            means, maxes, heads, fired, prec = [], [], [], [], []
+            for s in range(1, a.seeds + 1):
+                p = os.path.join(a.dir, f"{sc}_s{s}")
+                try:
+                    j = json.load(open(f"{p}_{m}.json"))
+                except OSError:
+                    print(f"mag_compare: {p}_{m}.json missing", file=sys.stderr)
+                    continue
+                means.append(j["landmark_mean_m"])
+                maxes.append(j["landmark_max_m"])
+                heads.append(abs(j["final_heading_error_deg"]))
+                if m != "zupt":
+                    n, pr = fired_precision(f"{p}_{m}.csv", f"{p}_truth.csv")
+                    fired.append(n)
+                    prec.append(pr)
+            if not means:
+                continue
+            base[m] = np.mean(means)
+            f = f"{np.mean(fired):.0f}" if fired else "0"
+            pr = f"{np.nanmean(prec):.3f}" if prec else "-"
+            out.append(f"| {m} | {np.mean(means):.2f} | {np.max(maxes):.2f} | {' '.join(f'{x:.2f}' for x in means)} | "
+                       f"{np.mean(heads):.2f} | {f} | {pr} |")
+        if "iqsf" in base and "proposed" in base:
+            out.append(f"\nproposed vs iqsf mean landmark error: {100 * (base['proposed'] / base['iqsf'] - 1):+.0f} %")
+        rj = os.path.join(a.dir, f"roc_{sc}", "roc.json")
+        if os.path.exists(rj):
+            r = json.load(open(rj))
+            out.append(f"\nROC ({r['stances_scored']} stances, {r['stances_quasi_static']} quasi-static, "
+                       f"W {r['window_steps']}), Pd at Pfa <= {r['pfa_bound']}:")
+            for d in ("qsf", "iqsf", "proposed"):
+                x = r[d]
+                out.append(f"  {d:9s} Pd {x['pd_at_pfa_bound']:.3f} (curved {x['pd_curved_at_pfa_bound']:.3f}, straight "
+                           f"{x['pd_straight_at_pfa_bound']:.3f}) at threshold {x['threshold_at_pfa_bound']:.4g}; "
+                           f"configured {x['configured_threshold']:.4g}: Pd {x['configured_pd']:.3f} Pfa "
+                           f"{x['configured_pfa']:.3f} (curved {x['configured_pd_curved']:.3f}, straight "
+                           f"{x['configured_pd_straight']:.3f})")
+            n = r["noise_from_labelled_stances"]
+            out.append(f"  noise of the labelled quasi-static stances: sigma_psi {np.degrees(n['sigma_psi_rad']):.2f} deg, "
+                       f"sigma_I {np.degrees(n['sigma_incl_rad']):.2f} deg, sigma_m {n['sigma_mag_ut']:.3f} uT")
+    print("\n".join(out))
+
+
+if __name__ == "__main__":
+    main()
