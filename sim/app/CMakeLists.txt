@@ -20,6 +20,7 @@ add_executable(insole
   cmd_sim.cpp
   cmd_eval.cpp
   cmd_calibrate.cpp
+  cmd_roc.cpp
 )
 include(${CMAKE_CURRENT_SOURCE_DIR}/lcm_tests.cmake)  # LCM/CAN harness: sources, liblcm, tests
 include(${CMAKE_CURRENT_SOURCE_DIR}/serial.cmake)     # serial link: record, live --serial, tests
