@@ -8,6 +8,8 @@
 #include "insole/recording/recording.hpp"
 #include "insole/recording/trajectory_csv.hpp"
 #include "insole/world/board.hpp"
+#include "insole/world/error.hpp"
+#include "insole/world/imu_calib.hpp"
 #include "insole/world/raw_frame.hpp"
 
 #include <nlohmann/json.hpp>
@@ -18,12 +20,14 @@
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace insole::app {
 namespace {
 
 const char kHelp[] = R"(usage: insole replay RECORDING --csv TRAJ.csv [--config PARAMS.json] [--method zupt]
-                     [--float | --double]
+                     [--float | --double] [--imu-calib FILE] [--fusion-json FILE]
 
 Run the navigator on every sample of a canonical recording and write the trajectory. A raw
 recording (INSOLE_RAW frames of the 8-IMU array, e.g. from 'insole sim') is first fused with
@@ -36,6 +40,9 @@ the array fusion, configured from the "board" object of its INSOLE_INFO json. Ou
                    defaults and of the recording's own "noise" figures
   --method NAME    heading aid at quasi-static stances: zupt (default, none), qsf, iqsf, proposed
   --calib FILE     magnetometer calibration of 'insole calibrate' (identity without it)
+  --imu-calib FILE per-IMU bias/scale/misalignment calibration of the array fusion
+                   (format insole-imu-calib/1, see README "Robust array fusion")
+  --fusion-json F  write the array fusion's exclusion episodes per IMU and magnetometer (JSON)
   --float          run the core in single precision
   --double         run the core in double precision (default)
   --lcm [URL]      also publish on LCM (default udpm://239.255.76.67:7667?ttl=0, stays on this
@@ -55,6 +62,101 @@ corrupted recording is processed up to the damage, then the command exits with s
 
 constexpr std::size_t kMaxWarningsShown = 10;
 
+// Exclusion episodes of the array fusion, per IMU (accel/gyro) and per magnetometer.
+class FusionLog {
+public:
+    struct Episode {
+        std::int64_t from_frame = 0, from_t_us = 0, to_frame = -1;  // to_frame -1: still open
+        unsigned reasons = 0;                                        // union of kImuHealth* bits
+    };
+    static constexpr std::size_t kMaxEpisodes = 200;
+
+    void set_counters(const nav::FusionCounters& c) { counters_ = c; }
+    void on_frame(const insole::raw_frame_t& raw, const nav::FusionHealth& h) {
+        ++frames_;
+        for (int i = 0; i < nav::kArrayImuCount; ++i) {
+            const auto bit = static_cast<std::uint8_t>(1u << i);
+            track(imu_[i], (h.excluded & bit) != 0, raw, h.reason[i] & nav::kImuHealthFaultBits);
+            track(mag_[i], (h.mag_excluded & bit) != 0, raw, h.reason[i] & nav::kImuHealthMagFault);
+        }
+        excluded_ = h.excluded;
+    }
+    std::uint8_t excluded() const { return excluded_; }
+
+    // "IMU 3 excluded 2 times, 1234 frames (dead), first at frame 48000 (t 120.000 s)".
+    std::string summary() const {
+        std::string s;
+        for (int i = 0; i < nav::kArrayImuCount; ++i) {
+            s += line("IMU", i, imu_[i]);
+            s += line("mag", i, mag_[i]);
+        }
+        return s.empty() ? "no IMU or magnetometer excluded" : s.substr(2);
+    }
+
+    nlohmann::json json() const {
+        const auto one = [](const Series& t) {
+            nlohmann::json eps = nlohmann::json::array();
+            for (const auto& e : t.episodes)
+                eps.push_back({{"from_frame", e.from_frame}, {"from_t_us", e.from_t_us}, {"to_frame", e.to_frame},
+                               {"reasons", reason_text(e.reasons)}});
+            return nlohmann::json{{"excluded_frames", t.frames}, {"episodes", t.count}, {"first", eps}};
+        };
+        nlohmann::json imus = nlohmann::json::array();
+        for (int i = 0; i < nav::kArrayImuCount; ++i)
+            imus.push_back({{"index", i}, {"imu", one(imu_[i])}, {"mag", one(mag_[i])},
+                            {"accel_beyond_gate", counters_.accel_gated[i]}, {"gyro_beyond_gate", counters_.gyro_gated[i]},
+                            {"mag_beyond_gate", counters_.mag_gated[i]}});
+        return {{"frames", frames_}, {"imus", imus}};
+    }
+
+    static std::string reason_text(unsigned r) {
+        static const std::pair<unsigned, const char*> names[] = {
+            {nav::kImuHealthDead, "dead"},           {nav::kImuHealthStuck, "stuck"},
+            {nav::kImuHealthSaturated, "saturated"}, {nav::kImuHealthAccelOutlier, "accel outlier"},
+            {nav::kImuHealthGyroOutlier, "gyro outlier"}, {nav::kImuHealthMagFault, "mag fault"}};
+        std::string s;
+        for (const auto& [bit, name] : names)
+            if (r & bit) s += (s.empty() ? "" : "+") + std::string(name);
+        return s;
+    }
+
+private:
+    struct Series {
+        std::vector<Episode> episodes;
+        std::uint64_t frames = 0, count = 0;
+        bool open = false;
+    };
+    void track(Series& t, bool on, const insole::raw_frame_t& raw, unsigned reasons) {
+        if (on) {
+            ++t.frames;
+            if (!t.open) {
+                t.open = true;
+                ++t.count;
+                if (t.episodes.size() < kMaxEpisodes) t.episodes.push_back({raw.frame, raw.t_us, -1, 0});
+            }
+            if (t.count <= kMaxEpisodes) t.episodes.back().reasons |= reasons;
+        } else if (t.open) {
+            t.open = false;
+            if (t.count <= kMaxEpisodes) t.episodes.back().to_frame = raw.frame;
+        }
+    }
+    static std::string line(const char* what, int i, const Series& t) {
+        if (t.count == 0) return "";
+        unsigned r = 0;
+        for (const auto& e : t.episodes) r |= e.reasons;
+        char b[256];
+        std::snprintf(b, sizeof b, "%s%s %d excluded %llu times, %llu frames (%s), first at frame %lld (t %.3f s)",
+                      "; ", what, i, static_cast<unsigned long long>(t.count), static_cast<unsigned long long>(t.frames),
+                      reason_text(r).c_str(), static_cast<long long>(t.episodes.front().from_frame),
+                      static_cast<double>(t.episodes.front().from_t_us) * 1e-6);
+        return b;
+    }
+    Series imu_[nav::kArrayImuCount], mag_[nav::kArrayImuCount];
+    nav::FusionCounters counters_{};
+    std::uint64_t frames_ = 0;
+    std::uint8_t excluded_ = 0;
+};
+
 struct ReplayResult {
     std::uint64_t rows = 0;
     std::uint64_t stance_rows = 0;
@@ -64,28 +166,7 @@ struct ReplayResult {
     std::array<double, 3> final_pos_m{};
     std::uint64_t raw_frames = 0;
     std::uint64_t raw_frames_unfused = 0;  // no live IMU in the frame
-};
-
-// Array fusion for raw recordings, built from the INSOLE_INFO json's "board" on first use.
-template <typename S> class RawDecoder {
-public:
-    RawDecoder(const std::string& info_json, const std::string& path) : json_(info_json), path_(path) {}
-
-    bool decode(const insole::raw_frame_t& raw, nav::ImuSample<S>& out) {
-        if (!fusion_) {
-            const auto j = nlohmann::json::parse(json_, nullptr, false);
-            if (j.is_discarded() || !j.is_object() || !j.contains("board"))
-                throw std::runtime_error(path_ + ": raw frames (INSOLE_RAW) but the INSOLE_INFO json has no \"board\" "
-                                         "object to decode them");
-            fusion_ = std::make_unique<nav::ArrayFusion<S>>(world::fusion_config_cast<S>(
-                world::fusion_config_from_info(j["board"], path_ + ": INSOLE_INFO json")));
-        }
-        return fusion_->fuse(world::to_nav_frame(raw), out);
-    }
-
-private:
-    std::string json_, path_;
-    std::unique_ptr<nav::ArrayFusion<S>> fusion_;
+    FusionLog fusion;
 };
 
 template <typename S> recording::TrajectoryRow to_row(const nav::NavOutput<S>& out) {
@@ -110,11 +191,15 @@ bool finite(const recording::TrajectoryRow& r) {
 
 template <typename S>
 ReplayResult run(recording::RecordingReader& reader, const std::string& path, const nav::NavConfig& cfg,
-                 recording::TrajectoryCsvWriter& csv, ReplayExtras& extras, const nav::MagCalibration<double>& cal) {
+                 recording::TrajectoryCsvWriter& csv, ReplayExtras& extras, const nav::MagCalibration<double>& cal,
+                 const std::string& imu_calib) {
     auto navigator = std::make_unique<nav::Navigator<S>>(cfg, reader.info().nominal_rate_hz);
     navigator->set_mag_calibration(cal.template cast<S>());
     ReplayResult res;
-    RawDecoder<S> raw(reader.info().json, path);
+    RawFusion<S> raw(reader.info().json, path + ": INSOLE_INFO json",
+                     reader.info().nominal_rate_hz > 0.0 ? reader.info().nominal_rate_hz : 400.0);
+    if (!imu_calib.empty()) raw.set_calibration_file(imu_calib);
+    std::uint8_t alive = 0;
     recording::Record rec;
     const recording::Sample& s = rec.imu;
     nav::NavOutput<S> out;
@@ -125,7 +210,12 @@ ReplayResult run(recording::RecordingReader& reader, const std::string& path, co
             rec.imu.event_number = rec.event_number;
             rec.imu.imu.source_row = rec.raw.frame;
             rec.imu.imu.t_us = rec.raw.t_us;
-            if (!raw.decode(rec.raw, in)) {
+            const bool fused = raw.fuse(rec.raw, in);
+            res.fusion.on_frame(rec.raw, raw.fusion()->health());
+            alive = 0;
+            for (int i = 0; i < nav::kArrayImuCount; ++i)
+                if (rec.raw.imu_status[i] & nav::kImuAlive) alive = static_cast<std::uint8_t>(alive | (1u << i));
+            if (!fused) {
                 ++res.raw_frames_unfused;
                 continue;
             }
@@ -141,7 +231,8 @@ ReplayResult run(recording::RecordingReader& reader, const std::string& path, co
                                      "): the navigator produced a non-finite output; stopped, " +
                                      std::to_string(res.rows) + " rows written");
         csv.write(row);
-        extras.on_output(out, navigator->health());
+        extras.on_output(out, navigator->health(), alive, res.fusion.excluded(),
+                         raw.fusion() ? &raw.fusion()->health() : nullptr);
         ++res.rows;
         res.stance_rows += row.stance ? 1 : 0;
         res.steps = out.step_count;
@@ -149,6 +240,7 @@ ReplayResult run(recording::RecordingReader& reader, const std::string& path, co
         res.final_pos_m = row.pos_m;
     }
     res.health = navigator->health();
+    if (raw.fusion()) res.fusion.set_counters(raw.fusion()->counters());
     return res;
 }
 
@@ -220,7 +312,8 @@ void print_summary(const std::string& path, const recording::ReadReport& rep, co
 int run_replay(const Args& argv) {
     const cli::ParsedArgs args = cli::parse_args(
         normalize_lcm_option(argv), {{"--lcm", true}, {"--pose-hz", true}, {"--candump-out", true}, {"--speed", true},
-        {"--csv", true}, {"--config", true}, {"--method", true}, {"--calib", true}, {"--float"}, {"--double"}});
+        {"--csv", true}, {"--config", true}, {"--method", true}, {"--calib", true}, {"--float"}, {"--double"},
+        {"--imu-calib", true}, {"--fusion-json", true}});
     if (args.help) {
         std::fputs(kHelp, stdout);
         return cli::kExitOk;
@@ -251,11 +344,28 @@ int run_replay(const Args& argv) {
     nav::NavConfig cfg = build_config(reader, path, args.value("--config"));
     if (args.value("--method")) cfg.mag.method = method;
     recording::TrajectoryCsvWriter csv(csv_path);
-    const ReplayResult res = use_float ? run<float>(reader, path, cfg, csv, extras, cal) : run<double>(reader, path, cfg, csv, extras, cal);
+    const std::string imu_calib = args.value("--imu-calib").value_or("");
+    if (!imu_calib.empty()) {  // fail on a bad file before reading anything
+        try {
+            world::load_imu_calibration(imu_calib, nav::RobustFusionConfig<double>{});
+        } catch (const world::WorldError& e) {
+            throw cli::UsageError(e.what());
+        }
+    }
+    const ReplayResult res = use_float ? run<float>(reader, path, cfg, csv, extras, cal, imu_calib)
+                                       : run<double>(reader, path, cfg, csv, extras, cal, imu_calib);
     csv.close();
     extras.finish("insole replay");
     print_warnings(reader.report());
     print_summary(path, reader.report(), res);
+    if (res.raw_frames) std::fprintf(stderr, "insole replay: array fusion: %s\n", res.fusion.summary().c_str());
+    if (const auto f = args.value("--fusion-json")) {
+        std::FILE* out = std::fopen(f->c_str(), "w");
+        if (!out) throw std::runtime_error(*f + ": cannot create");
+        const std::string text = res.fusion.json().dump(1) + "\n";
+        const bool ok = std::fwrite(text.data(), 1, text.size(), out) == text.size();
+        if (std::fclose(out) != 0 || !ok) throw std::runtime_error(*f + ": write failed");
+    }
     if (cfg.mag.method != 0)
         std::fprintf(stderr, "insole replay: heading aid %s: %u stances with magnetic features, %u missing, %u implausible "
                      "|m|, %u detections, %u updates, %u rejected by the gate\n", args.value("--method")->c_str(),

@@ -2,16 +2,19 @@
 #include "commands.hpp"
 
 #include "insole/world/board.hpp"
+#include "insole/world/error.hpp"
 #include "insole/world/scenario.hpp"
 #include "insole/world/simulate.hpp"
 
 #include <chrono>
 #include <cstdio>
+#include <string>
 
 namespace insole::app {
 namespace {
 
 const char kHelp[] = R"(usage: insole sim SCENARIO -o RECORDING [--seed N] [--truth TRUTH.csv] [--board NAME]
+                 [--fault SPEC[,SPEC...]] [--faults FILE.json]
 
 Simulate a scenario of the simulated world and write the board's raw frames (8 x MPU9250 +
 AK8963 registers at 400 Hz, channel INSOLE_RAW) as a canonical recording; 'insole replay'
@@ -26,13 +29,31 @@ fuses and navigates it.
                       qsf = per-step truth label "field quasi-static over the last W steps")
                       and the landmark crossings to FILE's stem + "_landmarks.csv"
   --board NAME        sensor board in sim/boards, or a path (default insole_v1)
+  --fault SPECS       inject faults (comma-separated; times in s of the walk):
+                        dead:I@T  stuck:I@T  saturated:I@T  (IMU I = 0-7; "~T2" ends it at T2)
+                        magabsent:I  (IMU I's AK8963 never answers)
+                        drop:P%  (P % of frames not written)   jump:D@T  (clock jumps D s at T)
+                        nan:N@T  (N frames at T written as NaN/Inf fused samples)
+                        magdisturb:S0-S1  (strong steel along path metres S0..S1)
+                        still:D@T|mid  (stand still D s at the first stance after T)
+  --faults FILE       the same from {"faults": ["SPEC", ...]}
 )";
+
+std::string fault_text(const world::FaultPlan& p, const world::SimSummary& s) {
+    if (p.empty()) return "";
+    std::string t = "; faults";
+    for (const auto& f : p.specs) t += " " + f;
+    if (s.frames_dropped) t += " (" + std::to_string(s.frames_dropped) + " frames dropped)";
+    if (s.frames_nonfinite) t += " (" + std::to_string(s.frames_nonfinite) + " non-finite samples)";
+    return t;
+}
 
 }  // namespace
 
 int run_sim(const Args& argv) {
     const cli::ParsedArgs args = cli::parse_args(
-        argv, {{"--output", true, "-o"}, {"--seed", true}, {"--truth", true}, {"--board", true}});
+        argv, {{"--output", true, "-o"}, {"--seed", true}, {"--truth", true}, {"--board", true},
+                     {"--fault", true}, {"--faults", true}});
     if (args.help) {
         std::fputs(kHelp, stdout);
         return cli::kExitOk;
@@ -42,6 +63,12 @@ int run_sim(const Args& argv) {
     opt.recording_path = args.required("--output");
     opt.seed = args.count("--seed", 1);
     opt.truth_path = args.value("--truth").value_or("");
+    try {
+        if (const auto f = args.value("--faults")) world::load_faults_file(*f, opt.faults);
+        if (const auto f = args.value("--fault")) world::add_faults(*f, opt.faults);
+    } catch (const world::WorldError& e) {
+        throw cli::UsageError(e.what());
+    }
     const world::Scenario scenario = world::load_scenario(args.positional[0]);
     const world::Board board = world::load_board(args.value("--board").value_or(world::kDefaultBoard));
     // Progress only for long scenarios (more than 10 simulated minutes).
@@ -54,11 +81,11 @@ int run_sim(const Args& argv) {
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::fprintf(stderr,
                  "insole sim: wrote %s: scenario %s, board %s, seed %llu: %llu frames (%.1f s), %d steps, %.1f m, "
-                 "%zu dipoles, %d steps labelled quasi-static, %zu landmark crossings%s%s; %.2f s wall\n",
+                 "%zu dipoles, %d steps labelled quasi-static, %zu landmark crossings%s%s%s; %.2f s wall\n",
                  opt.recording_path.c_str(), scenario.name.c_str(), board.name.c_str(),
                  static_cast<unsigned long long>(opt.seed), static_cast<unsigned long long>(s.frames), s.duration_s,
                  s.steps, s.distance_m, s.dipoles, s.qsf_steps, s.landmark_crossings,
-                 opt.truth_path.empty() ? "" : ", truth ", opt.truth_path.c_str(), wall_s);
+                 opt.truth_path.empty() ? "" : ", truth ", opt.truth_path.c_str(), fault_text(opt.faults, s).c_str(), wall_s);
     return cli::kExitOk;
 }
 

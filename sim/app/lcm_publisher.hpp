@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 
+#include "insole/nav/array_fusion.hpp"
 #include "insole/nav/types.hpp"
 
 #include <insole/detector_t.hpp>
@@ -108,11 +109,18 @@ public:
 
     template <typename S>
     void on_output(const nav::NavOutput<S>& o, const nav::HealthCounters& h, std::uint8_t imu_alive = 0,
-                   std::uint8_t imu_fault = 0) {
+                   std::uint8_t imu_fault = 0, const nav::FusionHealth* fusion = nullptr) {
         if (opt_.pose && pose_due(o.t_us)) publish_pose(to_pose_msg(o));
         if (opt_.step && o.step_event) publish_step(to_step_msg(o.step));
         if (opt_.detector) publish_detector(to_detector_msg(o));
-        if (opt_.health && health_due(o.t_us)) publish_health(to_health_msg(o.t_us, h, o.mode, imu_alive, imu_fault));
+        if (opt_.health && health_due(o.t_us)) {
+            insole::health_t m = to_health_msg(o.t_us, h, o.mode, imu_alive, imu_fault);
+            if (fusion) {
+                m.mag_fault = static_cast<std::int8_t>(fusion->mag_excluded);
+                for (int i = 0; i < nav::kArrayImuCount; ++i) m.imu_reason[i] = static_cast<std::int8_t>(fusion->reason[i]);
+            }
+            publish_health(m);
+        }
     }
 
     void publish_pose(const insole::pose_t& m);

@@ -13,6 +13,7 @@
 #include "insole/protocol/streamer.hpp"
 #include "insole/recording/recording.hpp"
 #include "insole/world/board.hpp"
+#include "insole/world/imu_calib.hpp"
 #include "insole/world/raw_frame.hpp"
 
 #include <nlohmann/json.hpp>
@@ -43,29 +44,52 @@ private:
 // --speed: >= 0, throws cli::UsageError otherwise.
 double parse_speed(const std::optional<std::string>& value, double fallback);
 
-// INSOLE_RAW frame -> fused sample, the fusion configured from the INSOLE_INFO json's "board".
+// INSOLE_RAW frame -> fused sample, the fusion configured from the INSOLE_INFO json's "board"
+// (decode), its "sensor_model" (gates) and an optional per-IMU calibration file.
 template <typename S> class RawFusion {
 public:
-    RawFusion(std::string info_json, std::string where) : json_(std::move(info_json)), where_(std::move(where)) {}
+    RawFusion(std::string info_json, std::string where, double rate_hz = 400.0)
+        : json_(std::move(info_json)), where_(std::move(where)), rate_hz_(rate_hz) {}
     void set_info(std::string info_json) {
         json_ = std::move(info_json);
         fusion_.reset();
     }
+    // A calibration file (insole-imu-calib/1); loaded when the fusion is built, errors name the key.
+    void set_calibration_file(std::string path) {
+        calib_path_ = std::move(path);
+        fusion_.reset();
+    }
     // false: no live IMU in the frame. Throws std::runtime_error when there is no "board".
     bool fuse(const insole::raw_frame_t& raw, nav::ImuSample<S>& out) {
-        if (!fusion_) {
-            const auto j = nlohmann::json::parse(json_, nullptr, false);
-            if (j.is_discarded() || !j.is_object() || !j.contains("board"))
-                throw std::runtime_error(where_ + ": raw frames (INSOLE_RAW) but no INSOLE_INFO json with a "
-                                                  "\"board\" object to decode them");
-            fusion_ = std::make_unique<nav::ArrayFusion<S>>(
-                world::fusion_config_cast<S>(world::fusion_config_from_info(j["board"], where_ + ": INSOLE_INFO json")));
-        }
+        if (!fusion_) build();
         return fusion_->fuse(world::to_nav_frame(raw), out);
     }
+    // Null before the first raw frame.
+    const nav::ArrayFusion<S>* fusion() const { return fusion_.get(); }
 
 private:
-    std::string json_, where_;
+    void build() {
+        const auto j = nlohmann::json::parse(json_, nullptr, false);
+        if (j.is_discarded() || !j.is_object() || !j.contains("board"))
+            throw std::runtime_error(where_ + ": raw frames (INSOLE_RAW) but no INSOLE_INFO json with a "
+                                              "\"board\" object to decode them");
+        world::ImuCalibFile cal;
+        cal.robust = world::robust_config_from_info(j, rate_hz_);
+        if (!calib_path_.empty()) cal = world::load_imu_calibration(calib_path_, cal.robust);
+        nav::ImuCalibration<S> c[nav::kArrayImuCount];
+        for (int i = 0; i < nav::kArrayImuCount; ++i) {
+            const auto& k = cal.imus[static_cast<std::size_t>(i)];
+            c[i].accel = world::calibration_cast<S>(k.accel);
+            c[i].gyro = world::calibration_cast<S>(k.gyro);
+            c[i].mag = world::calibration_cast<S>(k.mag);
+        }
+        fusion_ = std::make_unique<nav::ArrayFusion<S>>(
+            world::fusion_config_cast<S>(world::fusion_config_from_info(j["board"], where_ + ": INSOLE_INFO json")), c,
+            world::robust_config_cast<S>(cal.robust));
+    }
+
+    std::string json_, where_, calib_path_;
+    double rate_hz_;
     std::unique_ptr<nav::ArrayFusion<S>> fusion_;
 };
 
@@ -129,9 +153,11 @@ struct ReplayExtras {
     std::unique_ptr<LcmPublisher> lcm;
     std::unique_ptr<CandumpSink> candump;
 
-    template <typename S> void on_output(const nav::NavOutput<S>& o, const nav::HealthCounters& h) {
-        if (lcm) lcm->on_output(o, h);
-        if (candump) candump->on_output(o, h);
+    template <typename S>
+    void on_output(const nav::NavOutput<S>& o, const nav::HealthCounters& h, std::uint8_t alive = 0,
+                   std::uint8_t fault = 0, const nav::FusionHealth* fusion = nullptr) {
+        if (lcm) lcm->on_output(o, h, alive, fault, fusion);
+        if (candump) candump->on_output(o, h, alive, fault);
     }
     void finish(const char* who);  // closes the candump, prints one line per sink on stderr
 };

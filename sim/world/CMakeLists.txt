@@ -5,6 +5,8 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(insole_world STATIC
   src/board.cpp
   src/eval.cpp
+  src/faults.cpp
+  src/imu_calib.cpp
   src/motion.cpp
   src/scenario.cpp
   src/sensors.cpp

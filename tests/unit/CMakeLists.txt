@@ -5,6 +5,7 @@ add_executable(test_nav_core
   test_ekf.cpp
   test_navigator.cpp
   test_array_fusion.cpp
+  test_array_fusion_robust.cpp
   test_mag.cpp
 )
 target_link_libraries(test_nav_core PRIVATE insole_nav insole_warnings GTest::gtest_main)

@@ -79,6 +79,7 @@ TYPED_TEST(ArrayFusionTest, MagnetometerAsaAndAxisConvention) {
     }
     ArrayFusion<S> fusion(cfg);
     RawArrayFrame f = all_alive();
+    for (int i = 0; i < kArrayImuCount; ++i) set3(f.accel_lsb[i], 0, 0, i < 4 ? -2048 : 2048);  // alive, not all-zero
     // AK counts [100, 200, 300] -> AK uT [15, 37.5, 33.75] -> MPU axes [37.5, 15, -33.75].
     set3(f.mag_lsb[0], 100, 200, 300);
     f.mag_status[0] = kMagFresh;

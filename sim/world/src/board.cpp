@@ -164,7 +164,8 @@ nav::ArrayFusionConfig<double> fusion_config_from_info(const nlohmann::json& boa
         f.fail("imus", "must list exactly " + std::to_string(nav::kArrayImuCount) + " IMUs");
     for (std::size_t i = 0; i < imus.size(); ++i) {
         const Fields m = f.element_object("imus", i);
-        m.vec3("position_m", -0.3, 0.3);
+        const auto pos = m.vec3("position_m", -0.3, 0.3);
+        c.position_b[i] = Eigen::Vector3d(pos[0], pos[1], pos[2]);
         const Mat3d r = read_matrix(m, "mounting_bs", -1.0, 1.0);
         check_rotation(m, "mounting_bs", r);
         c.mounting_bs[i] = eig(r);

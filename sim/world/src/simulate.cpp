@@ -7,12 +7,17 @@
 #include "insole/world/motion.hpp"
 #include "insole/world/sensors.hpp"
 
+#include "insole/world/raw_frame.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
+#include <memory>
+#include <random>
 #include <sstream>
 
 namespace insole::world {
@@ -105,8 +110,86 @@ nlohmann::json info_json(const Scenario& s, const Board& b, const ImuArrayModel&
               {"accel_noise_ug_rthz", m.accel_noise_ug_rthz},
               {"gyro_bias_instability_dps", m.gyro_bias_instability_dps},
               {"accel_bias_instability_ug", m.accel_bias_instability_ug},
-              {"bias_correlation_s", m.bias_correlation_s}}}};
+              {"bias_correlation_s", m.bias_correlation_s},
+              {"gyro_turn_on_bias_dps", m.gyro_turn_on_bias_dps},
+              {"accel_turn_on_bias_mg", m.accel_turn_on_bias_mg}}},
+            {"faults", opt.faults.specs}};
 }
+
+
+// Per-IMU faults applied to one frame's registers (stuck: frozen at the first faulty frame).
+class ImuFaultInjector {
+public:
+    explicit ImuFaultInjector(const FaultPlan& p) : plan_(p) {}
+    void apply(double t_s, insole::raw_frame_t& raw) {
+        for (std::size_t n = 0; n < plan_.imu.size(); ++n) {
+            const ImuFault& f = plan_.imu[n];
+            const int i = f.imu;
+            const bool on = f.kind == ImuFault::Kind::MagAbsent || (t_s >= f.from_s && t_s < f.until_s);
+            if (!on) {
+                frozen_[n] = false;
+                continue;
+            }
+            switch (f.kind) {
+            case ImuFault::Kind::Dead:
+                raw.imu_status[i] = 0;
+                raw.mag_status[i] = 0;
+                for (int a = 0; a < 3; ++a) raw.accel[i][a] = raw.gyro[i][a] = raw.mag[i][a] = 0;
+                break;
+            case ImuFault::Kind::Stuck:
+                if (!frozen_[n]) {
+                    frozen_[n] = true;
+                    for (int a = 0; a < 3; ++a) {
+                        hold_[n][a] = raw.accel[i][a];
+                        hold_[n][3 + a] = raw.gyro[i][a];
+                        hold_[n][6 + a] = raw.mag[i][a];
+                    }
+                }
+                for (int a = 0; a < 3; ++a) {
+                    raw.accel[i][a] = hold_[n][a];
+                    raw.gyro[i][a] = hold_[n][3 + a];
+                    raw.mag[i][a] = hold_[n][6 + a];
+                }
+                break;
+            case ImuFault::Kind::Saturated:
+                for (int a = 0; a < 3; ++a) {
+                    raw.accel[i][a] = raw.accel[i][a] >= 0 ? INT16_MAX : INT16_MIN;
+                    raw.gyro[i][a] = raw.gyro[i][a] >= 0 ? INT16_MAX : INT16_MIN;
+                }
+                break;
+            case ImuFault::Kind::MagAbsent:
+                raw.mag_status[i] = 0;
+                for (int a = 0; a < 3; ++a) raw.mag[i][a] = 0;
+                break;
+            }
+        }
+    }
+
+private:
+    const FaultPlan& plan_;
+    bool frozen_[64] = {};
+    std::int16_t hold_[64][9] = {};
+};
+
+// Time of the motion -> time written (clock jumps and the inserted still period).
+struct Timeline {
+    double still_at_s = -1.0, still_s = 0.0;
+    const std::vector<FaultPlan::Jump>* jumps = nullptr;
+    // Recording time of output frame time t (t runs over the lengthened walk).
+    double written(double t) const {
+        double out = t;
+        for (const auto& j : *jumps)
+            if (t >= j.at_s) out += j.by_s;
+        return out;
+    }
+    // Gait time of output frame time t.
+    double gait(double t) const {
+        if (still_s <= 0.0 || t < still_at_s) return t;
+        return t < still_at_s + still_s ? still_at_s : t - still_s;
+    }
+    // Output time of a gait time (landmarks).
+    double from_gait(double tg) const { return (still_s > 0.0 && tg > still_at_s) ? tg + still_s : tg; }
+};
 
 }  // namespace
 
@@ -121,7 +204,19 @@ SimSummary simulate(const Scenario& s, const Board& board, const SimOptions& opt
     if (opt.recording_path.empty()) throw WorldError("simulate: no recording path");
     const Path path(s);
     const Gait gait(s, path, opt.seed);
-    const MagneticField field(s.magnetic, path, opt.seed);
+    MagneticField field(s.magnetic, path, opt.seed);
+    const FaultPlan& plan = opt.faults;
+    for (const auto& d : plan.mag_disturbances) {
+        std::mt19937_64 g(opt.seed * 7919u + 17u);
+        std::normal_distribution<double> nd;
+        for (double sm = d.from_m; sm <= d.to_m; sm += 1.5) {
+            const PathPoint pp = path.at(sm);
+            const double side = (static_cast<int>(sm / 1.5) % 2 == 0) ? 1.0 : -1.0;
+            const Vector3d lateral(-std::sin(pp.heading_rad) * side, std::cos(pp.heading_rad) * side, 0.0);
+            Vector3d m(nd(g), nd(g), nd(g));
+            field.add_dipole(pp.pos_n + 0.6 * lateral + Vector3d(0.0, 0.0, -0.3), 300.0 * m.normalized());
+        }
+    }
     ImuArrayModel imus(board, s.rate_hz, opt.seed);
     const std::vector<bool> label = qsf_labels(gait, field, s.qsf_label);
 
@@ -132,6 +227,22 @@ SimSummary simulate(const Scenario& s, const Board& board, const SimOptions& opt
     sum.dipoles = field.dipole_count();
     sum.qsf_steps = static_cast<int>(std::count(label.begin() + 1, label.end(), true));
 
+    Timeline tl;
+    tl.jumps = &plan.jumps;
+    if (plan.still_s > 0.0) {
+        const double after = plan.still_after_s < 0.0 ? 0.5 * gait.duration_s() : plan.still_after_s;
+        int k = 1;
+        while (k < gait.strides() && gait.stance_start_s(k) < after) ++k;
+        tl.still_at_s = 0.5 * (gait.stance_start_s(k) + gait.stance_end_s(k));
+        tl.still_s = plan.still_s;
+    }
+    ImuFaultInjector inject(plan);
+    std::mt19937_64 drop_rng(opt.seed * 0x9E3779B97F4A7C15ull + 3u);
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    std::unique_ptr<nav::ArrayFusion<double>> nonfinite_fusion;
+    if (!plan.nonfinite.empty())
+        nonfinite_fusion = std::make_unique<nav::ArrayFusion<double>>(fusion_config_from_info(board_info_json(board), board.source));
+    sum.duration_s += tl.still_s;
     insole::recording_info_t info;
     info.format = recording::kRecordingFormat;
     info.dataset = "sim/" + s.name;
@@ -142,25 +253,53 @@ SimSummary simulate(const Scenario& s, const Board& board, const SimOptions& opt
     std::unique_ptr<recording::TrajectoryCsvWriter> truth;
     if (!opt.truth_path.empty()) truth = std::make_unique<recording::TrajectoryCsvWriter>(opt.truth_path);
 
-    const auto frames = static_cast<std::int64_t>(std::floor(gait.duration_s() * s.rate_hz + 1e-9)) + 1;
+    const auto frames = static_cast<std::int64_t>(std::floor((gait.duration_s() + tl.still_s) * s.rate_hz + 1e-9)) + 1;
     const double h = 1e-4;  // central difference for the angular acceleration (lever-arm terms)
     insole::raw_frame_t raw{};
     double next_progress = 0.1;
     for (std::int64_t i = 0; i < frames; ++i) {
         const auto t_us = static_cast<std::int64_t>(std::llround(static_cast<double>(i) * 1e6 / s.rate_hz));
         const double t_s = static_cast<double>(t_us) * 1e-6;
-        const Kinematics k = gait.at(t_s);
+        const double t_gait = tl.gait(t_s);
+        const Kinematics k = gait.at(t_gait);
         Vector3d ang_acc_b = Vector3d::Zero();
         if (!k.stance) {
-            const Kinematics kp = gait.at(t_s + h), km = gait.at(std::max(0.0, t_s - h));
+            const Kinematics kp = gait.at(t_gait + h), km = gait.at(std::max(0.0, t_gait - h));
             ang_acc_b = (body_rate(kp.euler, kp.euler_rate) - body_rate(km.euler, km.euler_rate)) / (2.0 * h);
-            gait.at(t_s);  // re-seat the lookup hints at t
+            gait.at(t_gait);  // re-seat the lookup hints at t
         }
-        imus.frame(i, t_us, k, ang_acc_b, &field, raw);
-        rec.write(raw);
+        const auto t_out_us = static_cast<std::int64_t>(std::llround(tl.written(t_s) * 1e6));
+        imus.frame(i, t_out_us, k, ang_acc_b, &field, raw);
+        inject.apply(t_s, raw);
+        bool nonfinite = false;
+        for (const auto& nf : plan.nonfinite)
+            nonfinite = nonfinite || (t_s >= nf.at_s && t_s < nf.at_s + (nf.frames - 0.5) / s.rate_hz);
+        if (nonfinite) {
+            // The sample as the board would have fused it, then corrupted: NaN and +-Inf in turn.
+            nav::ImuSample<double> fused;
+            nonfinite_fusion->fuse(to_nav_frame(raw), fused);
+            insole::imu_sample_t bad{};
+            bad.t_us = t_out_us;
+            bad.source_row = i;
+            for (int a = 0; a < 3; ++a) {
+                bad.accel[a] = static_cast<float>(fused.accel[a]);
+                bad.gyro[a] = static_cast<float>(fused.gyro[a]);
+            }
+            const float inf = std::numeric_limits<float>::infinity();
+            const float poison[3] = {std::numeric_limits<float>::quiet_NaN(), inf, -inf};
+            bad.accel[i % 3] = poison[sum.frames_nonfinite % 3];
+            bad.gyro[(i + 1) % 3] = poison[(sum.frames_nonfinite + 1) % 3];
+            bad.mag_valid = false;
+            rec.write(bad);
+            ++sum.frames_nonfinite;
+        } else if (plan.drop_fraction > 0.0 && uni(drop_rng) < plan.drop_fraction) {
+            ++sum.frames_dropped;
+        } else {
+            rec.write(raw);
+        }
         if (truth) {
             recording::TrajectoryRow row;
-            row.t_s = t_s;
+            row.t_s = static_cast<double>(t_out_us) * 1e-6;
             for (int a = 0; a < 3; ++a) {
                 row.pos_m[static_cast<std::size_t>(a)] = k.pos_n[a];
                 row.vel_m_s[static_cast<std::size_t>(a)] = k.vel_n[a];
@@ -170,7 +309,7 @@ SimSummary simulate(const Scenario& s, const Board& board, const SimOptions& opt
             row.qsf = k.stance && label[static_cast<std::size_t>(k.step)];
             truth->write(row);
         }
-        if (opt.progress && t_s >= next_progress * gait.duration_s()) {
+        if (opt.progress && t_s >= next_progress * sum.duration_s) {
             opt.progress(next_progress);
             next_progress += 0.1;
         }
@@ -179,7 +318,8 @@ SimSummary simulate(const Scenario& s, const Board& board, const SimOptions& opt
     rec.close();
     if (truth) {
         truth->close();
-        const auto cs = crossings(s, path, gait);
+        auto cs = crossings(s, path, gait);
+        for (auto& c : cs) c.t_s = tl.written(tl.from_gait(c.t_s));
         sum.landmark_crossings = cs.size();
         sum.landmarks_path = landmarks_path_for(opt.truth_path);
         write_landmarks(sum.landmarks_path, cs);

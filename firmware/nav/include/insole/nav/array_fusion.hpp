@@ -4,12 +4,31 @@
 // Per IMU i: counts -> SI with the full-scale range, the AK8963 ASA adjustment and its axis
 // convention (AK x = MPU y, AK y = MPU x, AK z = -MPU z), then the mounting rotation C_bs (sensor
 // -> body). All of it is one constant 3x3 matrix per IMU and sensor, precomputed at construction.
-// v1 fuses by plain averaging over the IMUs that are alive and not saturated on that sensor;
-// a fresh, non-overflowed magnetometer sample is needed for the mag average.
+// On top of the conversion, per IMU and sensor, an optional calibration (bias, scale and
+// misalignment, SI, in the sensor's own axes: corrected = T (measured - bias)), folded into the
+// same matrix plus an offset.
+//
+// Robust combination (v2), per frame and per sensor (accel, gyro, mag):
+//  1. hard faults, no gate needed: dead (not alive, or every accel+gyro register 0), stuck (all
+//     six accel+gyro registers identical for `stuck_frames` frames), saturated (a register at the
+//     int16 limits; accel and gyro separately); mag: HOFL, all-zero, identical fresh samples,
+//     or no fresh sample for `mag_dead_frames` (a single missing 100 Hz sample is normal);
+//  2. the remaining candidates are compared with a robust centre, the per-axis median; the
+//     accelerometers first have their lever-arm terms w x (w x r) + alpha x r removed (w the fused
+//     gyro, alpha its backward difference), so every IMU estimates the specific force at the
+//     array origin;
+//  3. a residual |x_i - median| above the IMU's gate (from its noise figures:
+//     k sqrt(white^2 + offset^2) + rel |median|) drops the sample from this frame; `persist_frames`
+//     such frames in a row exclude the IMU; it is re-admitted after `readmit_frames` frames in a
+//     row within readmit_ratio x gate (hysteresis). With fewer than 3 candidates no gate applies.
+//  4. the output is the mean of the samples used, each minus its learned offset to the array
+//     mean (RobustFusionConfig::learn_offsets), so excluding an IMU does not step the output.
+// Health: per IMU a reason byte (kImuHealth*), and masks of used / excluded IMUs.
 #pragma once
 
 #include "insole/nav/types.hpp"
 
+#include <cmath>
 #include <cstdint>
 
 namespace insole::nav {
@@ -39,11 +58,13 @@ template <typename S> struct ArrayFusionConfig {
     S mag_ut_per_lsb = S(0.15);         // AK8963, 16-bit output
     S standard_gravity_m_s2 = S(9.80665);
     Mat3<S> mounting_bs[kArrayImuCount];  // sensor (MPU) axes -> body axes, per IMU
+    Vec3<S> position_b[kArrayImuCount];   // IMU position in the body frame, m (lever arms)
     std::uint8_t asa[kArrayImuCount][3];  // AK8963 fuse-ROM sensitivity adjustment, AK axes
 
     ArrayFusionConfig() {
         for (int i = 0; i < kArrayImuCount; ++i) {
             mounting_bs[i] = Mat3<S>::Identity();
+            position_b[i] = Vec3<S>::Zero();
             for (int a = 0; a < 3; ++a) asa[i][a] = 128;  // adjustment factor 1
         }
     }
@@ -63,11 +84,79 @@ template <typename S> inline Mat3<S> ak8963_to_mpu() {
     return m;
 }
 
+// Per-IMU calibration of one sensor in its own (MPU) axes, SI units (m/s^2, rad/s, uT after ASA):
+// corrected = t * (measured - bias). t holds scale (diagonal) and misalignment (off-diagonal).
+template <typename S> struct SensorCalibration {
+    Vec3<S> bias = Vec3<S>::Zero();
+    Mat3<S> t = Mat3<S>::Identity();
+};
+template <typename S> struct ImuCalibration {
+    SensorCalibration<S> accel, gyro, mag;
+};
+
+// Robust combination settings. Gates per IMU (index) and sensor, from the noise figures:
+// gate = gate_sigmas * sqrt(white^2 + offset^2) + gate_rel * |centre|. `white` is the per-sample
+// white noise, `offset` what calibration leaves (the turn-on bias spread when uncalibrated).
+template <typename S> struct RobustFusionConfig {
+    bool enabled = true;           // false: v1 behaviour (plain mean of alive, unsaturated IMUs)
+    int stuck_frames = 4;          // identical accel+gyro registers over this many frames: stuck
+    int mag_stuck_samples = 4;     // identical fresh magnetometer samples: stuck
+    int mag_dead_frames = 40;      // no fresh mag sample for this many frames (0.1 s at 400 Hz)
+    int persist_frames = 3;        // residual beyond the gate this many frames in a row: excluded
+    int readmit_frames = 40;       // within readmit_ratio x gate this many frames in a row: back
+    S readmit_ratio = S(0.5);
+    S gate_sigmas = S(6);
+    S gate_rel = S(0.03);          // scale and misalignment spread (datasheet-level, 6 sigma)
+    S accel_white_m_s2[kArrayImuCount];
+    S accel_offset_m_s2[kArrayImuCount];
+    S gyro_white_rad_s[kArrayImuCount];
+    S gyro_offset_rad_s[kArrayImuCount];
+    S mag_gate_ut = S(100);        // fixed gate: per-IMU hard iron differs by tens of uT
+    S max_alpha_dt_s = S(0.05);    // backward difference of the gyro only over shorter intervals
+    // Relative offsets: each IMU's difference to the array's mean is learned (running mean, then
+    // an exponential one over `offset_tau_frames`) while the foot is still (|w| below
+    // `still_rate_rad_s`; the magnetometers on every fresh sample) and removed before gating and
+    // averaging. With every IMU in, the offsets sum to zero and the output is the plain mean; when
+    // one is excluded the mean of the others does not jump (a yaw-rate step would not be
+    // observable by ZUPT and would turn into heading drift).
+    bool learn_offsets = true;
+    int offset_tau_frames = 8000;  // 20 s at 400 Hz
+    S still_rate_rad_s = S(0.1);
+
+    RobustFusionConfig() {
+        for (int i = 0; i < kArrayImuCount; ++i) {
+            accel_white_m_s2[i] = S(0.06);    // 300 ug/rtHz at 400 Hz
+            accel_offset_m_s2[i] = S(0.1);    // 10 mg turn-on
+            gyro_white_rad_s[i] = S(0.0035);  // 0.01 deg/s/rtHz at 400 Hz
+            gyro_offset_rad_s[i] = S(0.0087); // 0.5 deg/s turn-on
+        }
+    }
+};
+
+// Per-IMU reason bits (ArrayFusion::health().reason[i]).
+inline constexpr std::uint8_t kImuHealthDead = 0x01;          // not answering, or all registers 0
+inline constexpr std::uint8_t kImuHealthStuck = 0x02;         // accel+gyro registers frozen
+inline constexpr std::uint8_t kImuHealthSaturated = 0x04;     // accel or gyro at the int16 limits
+inline constexpr std::uint8_t kImuHealthAccelOutlier = 0x08;  // accel excluded by the gate
+inline constexpr std::uint8_t kImuHealthGyroOutlier = 0x10;   // gyro excluded by the gate
+inline constexpr std::uint8_t kImuHealthMagFault = 0x20;      // mag dead/absent, stuck, HOFL, outlier
+inline constexpr std::uint8_t kImuHealthAccelUsed = 0x40;     // accel used in this frame
+inline constexpr std::uint8_t kImuHealthGyroUsed = 0x80;      // gyro used in this frame
+inline constexpr std::uint8_t kImuHealthFaultBits = 0x1F;     // any of these: the IMU is excluded
+
 // What the last fuse() used: bit i set = IMU i contributed.
 struct FusionUsage {
     std::uint8_t accel_mask = 0;
     std::uint8_t gyro_mask = 0;
     std::uint8_t mag_mask = 0;
+};
+
+// Health of the last fuse(): excluded = bit i when IMU i has a fault bit (kImuHealthFaultBits);
+// mag_excluded = bit i when its magnetometer is excluded.
+struct FusionHealth {
+    std::uint8_t excluded = 0;
+    std::uint8_t mag_excluded = 0;
+    std::uint8_t reason[kArrayImuCount] = {};
 };
 
 struct FusionCounters {
@@ -77,94 +166,352 @@ struct FusionCounters {
     std::uint32_t accel_saturated[kArrayImuCount] = {};
     std::uint32_t gyro_saturated[kArrayImuCount] = {};
     std::uint32_t mag_overflow[kArrayImuCount] = {};
+    std::uint32_t stuck[kArrayImuCount] = {};
+    std::uint32_t accel_gated[kArrayImuCount] = {};   // samples beyond the gate (used or not)
+    std::uint32_t gyro_gated[kArrayImuCount] = {};
+    std::uint32_t mag_gated[kArrayImuCount] = {};
+    std::uint32_t mag_dead[kArrayImuCount] = {};      // frames with the mag flagged dead/absent
+    std::uint32_t mag_stuck[kArrayImuCount] = {};
+    std::uint32_t exclusions[kArrayImuCount] = {};    // transitions to excluded
 };
 
 template <typename S> class ArrayFusion {
 public:
-    explicit ArrayFusion(const ArrayFusionConfig<S>& cfg) {
+    explicit ArrayFusion(const ArrayFusionConfig<S>& cfg, const ImuCalibration<S>* calib = nullptr,
+                         const RobustFusionConfig<S>& robust = RobustFusionConfig<S>())
+        : rc_(robust) {
         const S deg = S(3.14159265358979323846) / S(180);
         const Mat3<S> ak = ak8963_to_mpu<S>();
         for (int i = 0; i < kArrayImuCount; ++i) {
-            accel_[i] = cfg.mounting_bs[i] * (cfg.standard_gravity_m_s2 / cfg.accel_lsb_per_g);
-            gyro_[i] = cfg.mounting_bs[i] * (deg / cfg.gyro_lsb_per_dps);
+            const ImuCalibration<S> c = calib ? calib[i] : ImuCalibration<S>{};
+            const Mat3<S>& r = cfg.mounting_bs[i];
+            accel_[i] = r * c.accel.t * (cfg.standard_gravity_m_s2 / cfg.accel_lsb_per_g);
+            accel_off_[i] = r * c.accel.t * c.accel.bias;
+            gyro_[i] = r * c.gyro.t * (deg / cfg.gyro_lsb_per_dps);
+            gyro_off_[i] = r * c.gyro.t * c.gyro.bias;
             Vec3<S> adj;
             for (int a = 0; a < 3; ++a)
                 adj[a] = (static_cast<S>(cfg.asa[i][a]) - S(128)) / S(256) + S(1);
-            mag_[i] = cfg.mounting_bs[i] * ak * (adj * cfg.mag_ut_per_lsb).asDiagonal();
+            mag_[i] = r * c.mag.t * ak * (adj * cfg.mag_ut_per_lsb).asDiagonal();
+            mag_off_[i] = r * c.mag.t * c.mag.bias;
+            pos_[i] = cfg.position_b[i];
+            accel_rel_[i] = gyro_rel_[i] = mag_rel_[i] = Vec3<S>::Zero();
+            accel_gate_[i] = rc_.gate_sigmas * std::sqrt(rc_.accel_white_m_s2[i] * rc_.accel_white_m_s2[i] +
+                                                         rc_.accel_offset_m_s2[i] * rc_.accel_offset_m_s2[i]);
+            gyro_gate_[i] = rc_.gate_sigmas * std::sqrt(rc_.gyro_white_rad_s[i] * rc_.gyro_white_rad_s[i] +
+                                                        rc_.gyro_offset_rad_s[i] * rc_.gyro_offset_rad_s[i]);
         }
     }
 
     // Fuses one frame. Returns false (and produces nothing) when no IMU has a usable accelerometer
-    // and gyroscope; mag_valid is set when at least one fresh, non-overflowed mag sample arrived.
+    // and gyroscope; mag_valid is set when at least one usable fresh mag sample arrived.
     bool fuse(const RawArrayFrame& in, ImuSample<S>& out) {
         ++counters_.frames;
         usage_ = FusionUsage{};
-        Vec3<S> f = Vec3<S>::Zero(), w = Vec3<S>::Zero(), m = Vec3<S>::Zero();
-        int nf = 0, nw = 0, nm = 0;
+        std::uint8_t hard[kArrayImuCount] = {};
+        bool accel_ok[kArrayImuCount] = {}, gyro_ok[kArrayImuCount] = {};
         for (int i = 0; i < kArrayImuCount; ++i) {
-            if ((in.imu_status[i] & kImuAlive) == 0) {
-                ++counters_.imu_dead[i];
-                continue;
+            hard[i] = hard_faults(in, i);
+            accel_ok[i] = (hard[i] & (kImuHealthDead | kImuHealthStuck)) == 0 && !saturated(in.accel_lsb[i]);
+            gyro_ok[i] = (hard[i] & (kImuHealthDead | kImuHealthStuck)) == 0 && !saturated(in.gyro_lsb[i]);
+        }
+        // Gyro first: its fused rate feeds the accelerometers' lever-arm terms.
+        Vec3<S> wv[kArrayImuCount];
+        for (int i = 0; i < kArrayImuCount; ++i)
+            if (gyro_ok[i]) wv[i] = gyro_[i] * counts(in.gyro_lsb[i]) - gyro_off_[i];
+        Vec3<S> w;
+        const bool still = have_prev_w_ && prev_w_.norm() < rc_.still_rate_rad_s;
+        const int nw = combine(wv, gyro_ok, nullptr, gyro_gate_, rc_.gate_rel, gyro_track_, counters_.gyro_gated,
+                               usage_.gyro_mask, w, gyro_rel_, gyro_learned_, still);
+        Vec3<S> alpha = Vec3<S>::Zero();
+        if (nw > 0 && have_prev_w_) {
+            const S dt = static_cast<S>(in.t_us - prev_t_us_) * S(1e-6);
+            if (dt > S(0) && dt < rc_.max_alpha_dt_s) alpha = (w - prev_w_) / dt;
+        }
+        Vec3<S> fv[kArrayImuCount];
+        for (int i = 0; i < kArrayImuCount; ++i)
+            if (accel_ok[i]) {
+                fv[i] = accel_[i] * counts(in.accel_lsb[i]) - accel_off_[i];
+                if (rc_.enabled && nw > 0) fv[i] -= w.cross(w.cross(pos_[i])) + alpha.cross(pos_[i]);
             }
-            const auto bit = static_cast<std::uint8_t>(1u << i);
-            if (saturated(in.accel_lsb[i])) {
-                ++counters_.accel_saturated[i];
-            } else {
-                f += accel_[i] * counts(in.accel_lsb[i]);
-                usage_.accel_mask = static_cast<std::uint8_t>(usage_.accel_mask | bit);
-                ++nf;
-            }
-            if (saturated(in.gyro_lsb[i])) {
-                ++counters_.gyro_saturated[i];
-            } else {
-                w += gyro_[i] * counts(in.gyro_lsb[i]);
-                usage_.gyro_mask = static_cast<std::uint8_t>(usage_.gyro_mask | bit);
-                ++nw;
-            }
-            if ((in.mag_status[i] & kMagFresh) == 0) continue;
-            if ((in.mag_status[i] & kMagOverflow) != 0) {
-                ++counters_.mag_overflow[i];
-                continue;
-            }
-            m += mag_[i] * counts(in.mag_lsb[i]);
-            usage_.mag_mask = static_cast<std::uint8_t>(usage_.mag_mask | bit);
-            ++nm;
+        Vec3<S> f;
+        const int nf = combine(fv, accel_ok, nullptr, accel_gate_, rc_.gate_rel, accel_track_, counters_.accel_gated,
+                               usage_.accel_mask, f, accel_rel_, accel_learned_, still && w.norm() < rc_.still_rate_rad_s);
+        Vec3<S> m;
+        const int nm = fuse_mag(in, m);
+        update_health(hard);
+        if (nw > 0) {
+            prev_w_ = w;
+            prev_t_us_ = in.t_us;
+            have_prev_w_ = true;
         }
         if (nf == 0 || nw == 0) {
             ++counters_.frames_without_imu;
             return false;
         }
         out.t_us = in.t_us;
-        out.accel = f / static_cast<S>(nf);
-        out.gyro = w / static_cast<S>(nw);
+        out.accel = f;
+        out.gyro = w;
         out.mag_valid = nm > 0;
-        out.mag = nm > 0 ? Vec3<S>(m / static_cast<S>(nm)) : Vec3<S>::Zero();
+        out.mag = nm > 0 ? m : Vec3<S>::Zero();
+        out.imu_excluded = health_.excluded;
         return true;
     }
 
     const FusionUsage& usage() const { return usage_; }
+    const FusionHealth& health() const { return health_; }
     const FusionCounters& counters() const { return counters_; }
 
-    // The per-IMU conversion matrices (counts -> SI in body axes), for tests and diagnostics.
+    // The per-IMU conversion matrices (counts -> SI in body axes, before the offset), for tests
+    // and diagnostics.
     const Mat3<S>& accel_matrix(int i) const { return accel_[i]; }
     const Mat3<S>& gyro_matrix(int i) const { return gyro_[i]; }
     const Mat3<S>& mag_matrix(int i) const { return mag_[i]; }
 
 private:
+    struct Track {  // gate state of one sensor of one IMU
+        std::uint16_t over = 0;   // consecutive frames beyond the gate
+        std::uint16_t good = 0;   // consecutive frames within readmit_ratio x gate while excluded
+        bool excluded = false;
+    };
+
     // A register at either end of the int16 range: the axis clipped, the reading is unusable.
     static bool saturated(const std::int16_t (&v)[3]) {
         for (int a = 0; a < 3; ++a)
             if (v[a] == INT16_MAX || v[a] == INT16_MIN) return true;
         return false;
     }
+    static bool all_zero(const std::int16_t (&v)[3]) { return v[0] == 0 && v[1] == 0 && v[2] == 0; }
+    static bool same(const std::int16_t (&a)[3], const std::int16_t (&b)[3]) {
+        return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
+    }
     static Vec3<S> counts(const std::int16_t (&v)[3]) {
         return Vec3<S>(static_cast<S>(v[0]), static_cast<S>(v[1]), static_cast<S>(v[2]));
     }
+    static void set_bit(std::uint8_t& mask, int i) { mask = static_cast<std::uint8_t>(mask | (1u << i)); }
 
+    // Dead / stuck / saturated bits of IMU i in this frame; keeps the stuck history.
+    std::uint8_t hard_faults(const RawArrayFrame& in, int i) {
+        std::uint8_t h = 0;
+        const bool alive = (in.imu_status[i] & kImuAlive) != 0;
+        if (!alive || (rc_.enabled && all_zero(in.accel_lsb[i]) && all_zero(in.gyro_lsb[i]))) {
+            ++counters_.imu_dead[i];
+            stuck_run_[i] = 0;
+            return kImuHealthDead;
+        }
+        if (rc_.enabled) {
+            const bool frozen = same(in.accel_lsb[i], prev_accel_[i]) && same(in.gyro_lsb[i], prev_gyro_[i]);
+            stuck_run_[i] = frozen ? static_cast<std::uint16_t>(stuck_run_[i] < 60000 ? stuck_run_[i] + 1 : 60000) : 0;
+            for (int a = 0; a < 3; ++a) {
+                prev_accel_[i][a] = in.accel_lsb[i][a];
+                prev_gyro_[i][a] = in.gyro_lsb[i][a];
+            }
+            if (stuck_run_[i] + 1 >= rc_.stuck_frames) {
+                ++counters_.stuck[i];
+                h |= kImuHealthStuck;
+            }
+        }
+        if (saturated(in.accel_lsb[i])) {
+            ++counters_.accel_saturated[i];
+            h |= kImuHealthSaturated;
+        }
+        if (saturated(in.gyro_lsb[i])) {
+            ++counters_.gyro_saturated[i];
+            h |= kImuHealthSaturated;
+        }
+        return h;
+    }
+
+    // Per-axis median of the candidates (n >= 1).
+    static Vec3<S> median(const Vec3<S>* v, const bool* ok) {
+        Vec3<S> c;
+        for (int a = 0; a < 3; ++a) {
+            S x[kArrayImuCount];
+            int n = 0;
+            for (int i = 0; i < kArrayImuCount; ++i)
+                if (ok[i]) x[n++] = v[i][a];
+            for (int p = 1; p < n; ++p)  // insertion sort: n <= 8
+                for (int q = p; q > 0 && x[q - 1] > x[q]; --q) {
+                    const S t = x[q];
+                    x[q] = x[q - 1];
+                    x[q - 1] = t;
+                }
+            c[a] = (n % 2 == 1) ? x[n / 2] : S(0.5) * (x[n / 2 - 1] + x[n / 2]);
+        }
+        return c;
+    }
+
+    // Gate and mean of one sensor over the candidates; returns how many were used.
+    // `fault` (null: every non-candidate) marks the non-candidates whose gate state is reset; the
+    // others (a magnetometer without a fresh sample this frame) keep it.
+    // `off`/`learned` are the sensor's relative offsets and their update counts; `learn` updates them.
+    int combine(const Vec3<S>* raw_v, const bool* ok, const bool* fault, const S* gate_abs, S gate_rel, Track* track,
+                std::uint32_t* gated, std::uint8_t& used_mask, Vec3<S>& mean, Vec3<S>* off, std::uint32_t* learned,
+                bool learn) {
+        Vec3<S> v[kArrayImuCount];
+        for (int i = 0; i < kArrayImuCount; ++i)
+            if (ok[i]) v[i] = raw_v[i] - off[i];
+        int candidates = 0;
+        for (int i = 0; i < kArrayImuCount; ++i) {
+            if (ok[i]) {
+                ++candidates;
+            } else if (fault != nullptr && !fault[i]) {
+                continue;
+            } else if (!track[i].excluded) {
+                track[i] = Track{0, 0, true};  // a hard fault: back only through the gate
+            } else {
+                track[i].good = 0;
+            }
+        }
+        mean = Vec3<S>::Zero();
+        if (candidates == 0) return 0;
+        const bool gating = rc_.enabled && candidates >= 3;
+        const Vec3<S> centre = gating ? median(v, ok) : Vec3<S>::Zero();
+        const S centre_norm = centre.norm();
+        int n = 0;
+        for (int i = 0; i < kArrayImuCount; ++i) {
+            if (!ok[i]) continue;
+            Track& t = track[i];
+            bool use = true;
+            if (gating) {
+                const S gate = gate_abs[i] + gate_rel * centre_norm;
+                const S r = (v[i] - centre).norm();
+                if (r > gate) ++gated[i];
+                if (t.excluded) {
+                    t.good = r < rc_.readmit_ratio * gate ? static_cast<std::uint16_t>(t.good + 1) : 0;
+                    if (t.good >= rc_.readmit_frames) t = Track{};
+                    use = !t.excluded;
+                } else if (r > gate) {
+                    use = false;  // this frame's sample is out either way
+                    if (++t.over >= rc_.persist_frames) t = Track{0, 0, true};
+                } else {
+                    t.over = 0;
+                }
+            } else {
+                t = Track{};  // too few to judge: every candidate counts
+            }
+            if (!use) continue;
+            mean += v[i];
+            set_bit(used_mask, i);
+            ++n;
+        }
+        if (n > 0) {
+            mean /= static_cast<S>(n);
+            if (learn && rc_.enabled && rc_.learn_offsets && n >= 3) {
+                for (int i = 0; i < kArrayImuCount; ++i) {
+                    if ((used_mask & (1u << i)) == 0) continue;
+                    if (learned[i] < static_cast<std::uint32_t>(rc_.offset_tau_frames)) ++learned[i];
+                    off[i] += (raw_v[i] - mean - off[i]) / static_cast<S>(learned[i]);
+                }
+            }
+        } else if (gating) {
+            mean = centre;  // every candidate beyond its gate this frame: the median is the estimate
+            n = 1;
+        }
+        return n;
+    }
+
+    int fuse_mag(const RawArrayFrame& in, Vec3<S>& mean) {
+        Vec3<S> mv[kArrayImuCount];
+        bool ok[kArrayImuCount] = {};
+        bool any_fresh = false;
+        for (int i = 0; i < kArrayImuCount; ++i) {
+            mag_fault_[i] = false;
+            const bool alive = (in.imu_status[i] & kImuAlive) != 0;
+            const bool fresh = alive && (in.mag_status[i] & kMagFresh) != 0;
+            if (!fresh) {
+                if (mag_silent_[i] < 60000) ++mag_silent_[i];
+                if (rc_.enabled && mag_silent_[i] >= rc_.mag_dead_frames) {
+                    ++counters_.mag_dead[i];
+                    mag_fault_[i] = true;
+                }
+                continue;
+            }
+            any_fresh = true;
+            mag_silent_[i] = 0;
+            if ((in.mag_status[i] & kMagOverflow) != 0) {
+                ++counters_.mag_overflow[i];
+                mag_fault_[i] = true;
+                continue;
+            }
+            if (rc_.enabled) {
+                const bool repeat = same(in.mag_lsb[i], prev_mag_[i]);
+                mag_same_[i] = repeat ? static_cast<std::uint16_t>(mag_same_[i] < 60000 ? mag_same_[i] + 1 : 60000) : 0;
+                for (int a = 0; a < 3; ++a) prev_mag_[i][a] = in.mag_lsb[i][a];
+                if (all_zero(in.mag_lsb[i])) {
+                    ++counters_.mag_dead[i];
+                    mag_fault_[i] = true;
+                    continue;
+                }
+                if (mag_same_[i] + 1 >= rc_.mag_stuck_samples) {
+                    ++counters_.mag_stuck[i];
+                    mag_fault_[i] = true;
+                    continue;
+                }
+            }
+            mv[i] = mag_[i] * counts(in.mag_lsb[i]) - mag_off_[i];
+            ok[i] = true;
+        }
+        mean = Vec3<S>::Zero();
+        if (!any_fresh) {  // between the 100 Hz samples: keep the gate states as they are
+            for (int i = 0; i < kArrayImuCount; ++i) mag_fault_[i] = mag_fault_[i] || mag_track_[i].excluded;
+            return 0;
+        }
+        S gates[kArrayImuCount];
+        for (int i = 0; i < kArrayImuCount; ++i) gates[i] = rc_.mag_gate_ut;
+        const int n = combine(mv, ok, mag_fault_, gates, S(0), mag_track_, counters_.mag_gated, usage_.mag_mask, mean,
+                              mag_rel_, mag_learned_, true);
+        for (int i = 0; i < kArrayImuCount; ++i)
+            if (ok[i] && mag_track_[i].excluded) mag_fault_[i] = true;
+        return n;
+    }
+
+    void update_health(const std::uint8_t* hard) {
+        const std::uint8_t before = health_.excluded;
+        health_ = FusionHealth{};
+        for (int i = 0; i < kArrayImuCount; ++i) {
+            std::uint8_t r = hard[i];
+            if ((hard[i] & (kImuHealthDead | kImuHealthStuck | kImuHealthSaturated)) == 0) {
+                if (accel_track_[i].excluded) r |= kImuHealthAccelOutlier;
+                if (gyro_track_[i].excluded) r |= kImuHealthGyroOutlier;
+            }
+            if (mag_fault_[i]) r |= kImuHealthMagFault;
+            if (usage_.accel_mask & (1u << i)) r |= kImuHealthAccelUsed;
+            if (usage_.gyro_mask & (1u << i)) r |= kImuHealthGyroUsed;
+            health_.reason[i] = r;
+            if (r & kImuHealthFaultBits) {
+                set_bit(health_.excluded, i);
+                if ((before & (1u << i)) == 0) ++counters_.exclusions[i];
+            }
+            if (mag_fault_[i]) set_bit(health_.mag_excluded, i);
+        }
+    }
+
+    RobustFusionConfig<S> rc_;
     Mat3<S> accel_[kArrayImuCount];
     Mat3<S> gyro_[kArrayImuCount];
     Mat3<S> mag_[kArrayImuCount];
+    Vec3<S> accel_off_[kArrayImuCount];
+    Vec3<S> gyro_off_[kArrayImuCount];
+    Vec3<S> mag_off_[kArrayImuCount];
+    Vec3<S> pos_[kArrayImuCount];
+    S accel_gate_[kArrayImuCount];
+    S gyro_gate_[kArrayImuCount];
+    Track accel_track_[kArrayImuCount], gyro_track_[kArrayImuCount], mag_track_[kArrayImuCount];
+    Vec3<S> accel_rel_[kArrayImuCount], gyro_rel_[kArrayImuCount], mag_rel_[kArrayImuCount];  // learned offsets
+    std::uint32_t accel_learned_[kArrayImuCount] = {}, gyro_learned_[kArrayImuCount] = {}, mag_learned_[kArrayImuCount] = {};
+    std::int16_t prev_accel_[kArrayImuCount][3] = {};
+    std::int16_t prev_gyro_[kArrayImuCount][3] = {};
+    std::int16_t prev_mag_[kArrayImuCount][3] = {};
+    std::uint16_t stuck_run_[kArrayImuCount] = {};
+    std::uint16_t mag_same_[kArrayImuCount] = {};
+    std::uint16_t mag_silent_[kArrayImuCount] = {};
+    bool mag_fault_[kArrayImuCount] = {};
+    Vec3<S> prev_w_ = Vec3<S>::Zero();
+    std::int64_t prev_t_us_ = 0;
+    bool have_prev_w_ = false;
     FusionUsage usage_{};
+    FusionHealth health_{};
     FusionCounters counters_{};
 };
 

@@ -19,6 +19,7 @@ template <typename S> struct ImuSample {
     Vec3<S> gyro = Vec3<S>::Zero();   // angular rate, rad/s
     Vec3<S> mag = Vec3<S>::Zero();    // magnetic field, uT (valid only when mag_valid)
     bool mag_valid = false;           // a fresh magnetometer sample arrived with this frame
+    std::uint8_t imu_excluded = 0;    // array fusion: bit i = IMU i excluded (ArrayFusion::health() says why)
 };
 
 // A step event: step-wise dead reckoning between two consecutive stance phases

@@ -72,6 +72,7 @@ template <typename S> nav::ArrayFusionConfig<S> fusion_config_cast(const nav::Ar
     o.standard_gravity_m_s2 = static_cast<S>(c.standard_gravity_m_s2);
     for (int i = 0; i < nav::kArrayImuCount; ++i) {
         o.mounting_bs[i] = c.mounting_bs[i].template cast<S>();
+        o.position_b[i] = c.position_b[i].template cast<S>();
         for (int a = 0; a < 3; ++a) o.asa[i][a] = c.asa[i][a];
     }
     return o;

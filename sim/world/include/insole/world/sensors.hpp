@@ -27,6 +27,7 @@ public:
     Eigen::Vector3d field_n_ut(const Eigen::Vector3d& pos_n) const;
     const Eigen::Vector3d& earth_n_ut() const { return earth_; }
     std::size_t dipole_count() const { return dipoles_.size(); }
+    void add_dipole(const Eigen::Vector3d& pos_n, const Eigen::Vector3d& moment_am2) { dipoles_.push_back({pos_n, moment_am2}); }
 
 private:
     struct D {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "insole/world/board.hpp"
+#include "insole/world/faults.hpp"
 #include "insole/world/scenario.hpp"
 
 #include <cstdint>
@@ -20,6 +21,7 @@ struct SimOptions {
     std::string recording_path;            // required
     std::string truth_path;                // empty: none (then no landmarks CSV either)
     std::function<void(double done_fraction)> progress;  // called at every 10 % done
+    FaultPlan faults;                      // injected faults (faults.hpp); empty: nominal
 };
 
 struct SimSummary {
@@ -31,6 +33,8 @@ struct SimSummary {
     int qsf_steps = 0;                 // steps labelled quasi-static
     std::size_t landmark_crossings = 0;
     std::string landmarks_path;        // written beside the truth CSV
+    std::uint64_t frames_dropped = 0;  // by a drop fault
+    std::uint64_t frames_nonfinite = 0;  // written as non-finite fused samples by a nan fault
 };
 
 // "dir/truth.csv" -> "dir/truth_landmarks.csv".
