@@ -18,6 +18,7 @@ add_executable(insole
   cmd_sim.cpp
   cmd_eval.cpp
   cmd_calibrate.cpp
+  cmd_imu_calib.cpp
 )
 include(${CMAKE_CURRENT_SOURCE_DIR}/lcm_tests.cmake)  # LCM/CAN harness: sources, liblcm, tests
 target_link_libraries(insole PRIVATE insole_cli insole_config_json insole_recording insole_synth insole_world insole_nav

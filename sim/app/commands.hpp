@@ -19,6 +19,7 @@ int run_bench(const Args& args);
 int run_sim(const Args& args);
 int run_eval(const Args& args);
 int run_calibrate(const Args& args);
+int run_imu_calib(const Args& args);
 
 // calib.json of `insole calibrate`; throws std::runtime_error with the reason when invalid.
 nav::MagCalibration<double> load_mag_calibration(const std::string& path);

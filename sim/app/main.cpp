@@ -23,6 +23,7 @@ const Command kCommands[] = {
     {"bench", insole::app::run_bench, "time the navigator (float and double) on a synthetic walk"},
     {"sim", insole::app::run_sim, "simulate a world scenario: raw 8-IMU recording + truth + landmarks"},
     {"calibrate", insole::app::run_calibrate, "magnetometer calibration from a calibration walk (calib.json)"},
+    {"imu-calib", insole::app::run_imu_calib, "per-IMU relative calibration of the array (insole replay --imu-calib)"},
     {"eval", insole::app::run_eval, "score a trajectory CSV against the simulator's truth"},
     {"live", insole::app::run_live, "navigator on a live LCM bus: INSOLE_IMU/RAW in, pose/step/detector/health out"},
     {"can2lcm", insole::app::run_can2lcm, "bridge the CAN stream (SocketCAN or candump log) to LCM pose/step/health"},

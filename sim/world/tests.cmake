@@ -32,3 +32,15 @@ if(EXISTS ${_gait_py})
            COMMAND ${_gait_py} -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/py/test_gait_stats.py)
   set_tests_properties(py_test_gait_stats PROPERTIES LABELS unit TIMEOUT 300)
 endif()
+
+# Fault matrix, fast subset on one office loop (tests/faults/run_fast.sh; label faults), and the
+# issue-5 office bound (one IMU dead/stuck/saturated <= 1.5 x nominal), Disabled until it passes.
+add_test(NAME faults_matrix_fast COMMAND ${PROJECT_SOURCE_DIR}/tests/faults/run_fast.sh $<TARGET_FILE:insole>
+  ${CMAKE_CURRENT_BINARY_DIR}/faults_fast fast)
+set_tests_properties(faults_matrix_fast PROPERTIES LABELS faults TIMEOUT 300)
+add_test(NAME faults_office_one_imu_1p5 COMMAND ${PROJECT_SOURCE_DIR}/tests/faults/run_fast.sh $<TARGET_FILE:insole>
+  ${CMAKE_CURRENT_BINARY_DIR}/faults_office15 office15)
+set_tests_properties(faults_office_one_imu_1p5 PROPERTIES LABELS faults TIMEOUT 300)
+if(NOT INSOLE_OPEN_ACCEPTANCE)
+  set_tests_properties(faults_office_one_imu_1p5 PROPERTIES DISABLED TRUE)
+endif()

@@ -101,7 +101,7 @@ template <typename S> struct RobustFusionConfig {
     bool enabled = true;           // false: v1 behaviour (plain mean of alive, unsaturated IMUs)
     int stuck_frames = 4;          // identical accel+gyro registers over this many frames: stuck
     int mag_stuck_samples = 4;     // identical fresh magnetometer samples: stuck
-    int mag_dead_frames = 40;      // no fresh mag sample for this many frames (0.1 s at 400 Hz)
+    int mag_dead_frames = 10;      // no fresh mag sample for 10 frames: 2 of the 100 Hz samples missed
     int persist_frames = 3;        // residual beyond the gate this many frames in a row: excluded
     int readmit_frames = 40;       // within readmit_ratio x gate this many frames in a row: back
     S readmit_ratio = S(0.5);

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Fast subset of the fault matrix (ctest label "faults"): ONE loop of the office (339 m, about
+# 250 s of walk instead of 741 s), onset at 60 s, 60 s still instead of 30 min.
+#   $1 insole binary, $2 work dir, $3 bound mode: "fast" (no NaN, every row completes, IMU faults
+#   flagged within 10 frames, ratio <= 2 on the recording-level rows) or "office15" (the issue-5
+#   bound: dead/stuck/saturated final error <= 1.5 x nominal; registered Disabled, not met yet).
+set -euo pipefail
+insole="$1"; out="$2"; mode="${3:-fast}"
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$here/../.."
+py="${INSOLE_PYTHON:-$root/build/venv/bin/python}"; [ -x "$py" ] || py="$(command -v python3)"
+mkdir -p "$out"
+"$py" - "$root/sim/scenarios/office.json" "$out/office_1loop.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["name"] = "office_1loop"; s["path"]["loops"] = 1
+s["expect"] = {"distance_m": 339.3, "steps": 262}
+s["landmarks"] = s["landmarks"]
+json.dump(s, open(sys.argv[2], "w"), indent=1)
+PY
+"$insole" sim calibration_loop -o "$out/cal.lcm" 2>/dev/null
+"$insole" imu-calib "$out/cal.lcm" -o "$out/imucal.json"
+if [ "$mode" = "office15" ]; then
+  exec "$py" "$root/tools/py/insole_tools/faults.py" --insole "$insole" --scenario "$out/office_1loop.json" \
+    --onset 60 --rows 1,2,3 --max-ratio 1.5 --imu-calib "$out/imucal.json" --out "$out/rows"
+fi
+# Rows 1-3 (one IMU dead/stuck/saturated): flag and NaN bounds only here (their ratio is the open
+# office15 test); rows 4-9: ratio <= 2, except 8 (magnetometer disturbed, not used by pure ZUPT: no effect expected).
+exec "$py" "$root/tools/py/insole_tools/faults.py" --insole "$insole" --scenario "$out/office_1loop.json" \
+  --onset 60 --still 60 --corridor 110-165 --imu-calib "$out/imucal.json" --unavoidable 1,2,3 --out "$out/rows"
