@@ -3,7 +3,7 @@
 # 250 s of walk instead of 741 s), onset at 60 s, 60 s still instead of 30 min.
 #   $1 insole binary, $2 work dir, $3 bound mode: "fast" (no NaN, every row completes, IMU faults
 #   flagged within 10 frames, ratio <= 2 on the recording-level rows) or "office15" (the issue-5
-#   bound: dead/stuck/saturated final error <= 1.5 x nominal; registered Disabled, not met yet).
+#   bound on the same one-loop office: dead/stuck/saturated final error <= 1.5 x nominal).
 set -euo pipefail
 insole="$1"; out="$2"; mode="${3:-fast}"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -15,7 +15,6 @@ import json, sys
 s = json.load(open(sys.argv[1]))
 s["name"] = "office_1loop"; s["path"]["loops"] = 1
 s["expect"] = {"distance_m": 339.3, "steps": 262}
-s["landmarks"] = s["landmarks"]
 json.dump(s, open(sys.argv[2], "w"), indent=1)
 PY
 "$insole" sim calibration_loop -o "$out/cal.lcm" 2>/dev/null
