@@ -25,6 +25,7 @@ const Command kCommands[] = {
     {"calibrate", insole::app::run_calibrate, "magnetometer calibration from a calibration walk (calib.json)"},
     {"roc", insole::app::run_roc, "ROC of the QSF / iQSF / proposed detectors against the simulator's labels"},
     {"mag-noise", insole::app::run_mag_noise, "GLRT noise figures (sigma_psi, sigma_I, sigma_m) from quasi-static stances"},
+    {"imu-calib", insole::app::run_imu_calib, "per-IMU relative calibration of the array (insole replay --imu-calib)"},
     {"eval", insole::app::run_eval, "score a trajectory CSV against the simulator's truth"},
     {"live", insole::app::run_live, "navigator on a live LCM bus: INSOLE_IMU/RAW in, pose/step/detector/health out"},
     {"can2lcm", insole::app::run_can2lcm, "bridge the CAN stream (SocketCAN or candump log) to LCM pose/step/health"},

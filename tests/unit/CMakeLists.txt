@@ -5,6 +5,7 @@ add_executable(test_nav_core
   test_ekf.cpp
   test_navigator.cpp
   test_array_fusion.cpp
+  test_array_fusion_robust.cpp
   test_mag.cpp
   test_detmath.cpp
   test_fixed_point.cpp
