@@ -16,7 +16,8 @@ target_link_libraries(insole PRIVATE insole_protocol_host insole_hal_linux ${LCM
 find_package(GTest REQUIRED)
 include(GoogleTest)
 set(_lcm_unit ${PROJECT_SOURCE_DIR}/tests/unit)
-add_executable(test_lcm_publisher ${_lcm_unit}/test_lcm_publisher.cpp ${CMAKE_CURRENT_LIST_DIR}/lcm_publisher.cpp
+add_executable(test_lcm_publisher ${_lcm_unit}/test_lcm_publisher.cpp ${_lcm_unit}/test_covariance_health.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/lcm_publisher.cpp
   ${CMAKE_CURRENT_LIST_DIR}/cli.cpp)
 target_include_directories(test_lcm_publisher PRIVATE ${CMAKE_CURRENT_LIST_DIR})
 target_include_directories(test_lcm_publisher SYSTEM PRIVATE ${LCM_CPP_INCLUDE_DIR})

@@ -32,6 +32,7 @@ struct CovarianceCounters {
     std::uint32_t rejected_singular = 0;
     std::uint32_t clamped_floor = 0;
     std::uint32_t clamped_ceiling = 0;
+    std::uint32_t forced_symmetry = 0;  // symmetrizations that found P asymmetric and fixed it
 };
 
 // Per-group variance limits (PX4-style covariance health).
@@ -245,13 +246,16 @@ private:
     }
 
     void symmetrize() {
+        bool asymmetric = false;
         for (int i = 0; i < State::size; ++i) {
             for (int j = i + 1; j < State::size; ++j) {
+                asymmetric = asymmetric || P_(i, j) != P_(j, i);
                 const S m = S(0.5) * (P_(i, j) + P_(j, i));
                 P_(i, j) = m;
                 P_(j, i) = m;
             }
         }
+        if (asymmetric) ++counters_.forced_symmetry;
         predicts_since_symmetrize_ = 0;
     }
 

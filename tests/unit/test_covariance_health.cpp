@@ -1,0 +1,88 @@
+// Covariance health (issue 7): every guard event of the EKF forced, and its counter followed
+// from the filter to the navigator's HealthCounters, the LCM health_t and the CAN health frame.
+#include "lcm_publisher.hpp"
+
+#include "insole/nav/ekf.hpp"
+#include "insole/nav/navigator.hpp"
+#include "insole/protocol/can.hpp"
+#include "insole/protocol/streamer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+namespace {
+
+using insole::nav::ErrorStateEkf;
+using insole::nav::NavConfig;
+namespace can = insole::protocol::can;
+
+// A foot standing still, level, at 400 Hz: aligns, then predicts and ZUPTs every sample.
+insole::nav::HealthCounters run_still(const NavConfig& cfg, int samples) {
+    insole::nav::Navigator<double> nav(cfg, 400.0);
+    insole::nav::ImuSample<double> s;
+    s.accel = Eigen::Vector3d(0.0, 0.0, -cfg.gravity_m_s2);
+    insole::nav::NavOutput<double> out;
+    for (int i = 0; i < samples; ++i) {
+        s.t_us = 2500 * static_cast<std::int64_t>(i);
+        EXPECT_TRUE(nav.process(s, out));
+    }
+    EXPECT_TRUE(out.pos.allFinite());
+    return nav.health();
+}
+
+std::uint32_t can_health(const insole::nav::HealthCounters& h, int signal) {
+    can::Decoded d;
+    EXPECT_EQ(can::decode(can::encode_health(can::health_values(h, 0xFF, 0)), d), can::DecodeStatus::Ok);
+    return static_cast<std::uint32_t>(d.values[signal]);
+}
+
+TEST(CovarianceHealth, AsymmetryIsForcedSymmetricAndCounted) {
+    ErrorStateEkf<double> ekf;
+    ekf.init(NavConfig{});
+    ekf.P_mutable()(0, 6) += 1e-6;  // a round-off-like asymmetry
+    const Eigen::Matrix3d C = Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d a_n(0.0, 0.0, -9.8);
+    for (int i = 0; i < 32; ++i) ekf.predict(C, a_n, 0.0025);  // the periodic symmetrization
+    EXPECT_EQ(ekf.counters().forced_symmetry, 1u);
+    EXPECT_EQ((ekf.P() - ekf.P().transpose()).cwiseAbs().maxCoeff(), 0.0);
+    for (int i = 0; i < 32; ++i) ekf.predict(C, a_n, 0.0025);
+    // Block-sparse predicts of a symmetric P stay symmetric to the bit here, so no new event.
+    EXPECT_LE(ekf.counters().forced_symmetry, 2u);
+}
+
+TEST(CovarianceHealth, FloorAndCeilingReachLcmAndCan) {
+    NavConfig cfg;
+    cfg.init_pos_m = 0.0;        // position variance 0: below its floor at the first predict
+    cfg.init_att_yaw_rad = 4.0;  // yaw variance 16 rad^2: above its 10 rad^2 ceiling
+    const insole::nav::HealthCounters h = run_still(cfg, 800);
+    EXPECT_GE(h.variance_clamped_floor, 1u);
+    EXPECT_GE(h.variance_clamped_ceiling, 1u);
+    EXPECT_EQ(h.updates_rejected_negative_variance, 0u);
+
+    const insole::health_t m = insole::app::to_health_msg(0, h, insole::nav::NavMode::Navigating, 0xFF, 0);
+    EXPECT_EQ(m.variance_clamped_floor, h.variance_clamped_floor);
+    EXPECT_EQ(m.variance_clamped_ceiling, h.variance_clamped_ceiling);
+    EXPECT_EQ(can_health(h, can::health::variance_clamps),
+              std::min<std::uint32_t>(255u, h.variance_clamped_floor + h.variance_clamped_ceiling));
+}
+
+TEST(CovarianceHealth, DefaultsOnAStillFootRaiseNoEvent) {
+    const insole::nav::HealthCounters h = run_still(NavConfig{}, 800);
+    EXPECT_EQ(h.variance_clamped_floor + h.variance_clamped_ceiling + h.updates_rejected_negative_variance, 0u);
+    EXPECT_GT(h.zupt_updates, 500u);
+}
+
+TEST(CovarianceHealth, RejectedUpdateReachesLcmAndCan) {
+    // The filter side is forced in Ekf.UpdateThatWouldMakeAVarianceNegativeIsRejected; here the
+    // navigator's counter is carried by both health channels.
+    insole::nav::HealthCounters h;
+    h.updates_rejected_negative_variance = 7;
+    const insole::health_t m = insole::app::to_health_msg(0, h, insole::nav::NavMode::Navigating, 0xFF, 0);
+    EXPECT_EQ(m.updates_rejected_negative_variance, 7);
+    EXPECT_EQ(can_health(h, can::health::rejected_updates), 7u);
+    h.updates_rejected_negative_variance = 1000;  // the 8-bit CAN signal saturates, never wraps
+    EXPECT_EQ(can_health(h, can::health::rejected_updates), 255u);
+}
+
+}  // namespace
