@@ -271,6 +271,9 @@ TEST(NavigatorMag, OverflowedAk8963NeverReachesTheHeading) {
                 f.imu_status[k] = nav::kImuAlive;
                 f.accel_lsb[k][0] = static_cast<std::int16_t>(swing ? 1253.0 * std::sin(2 * kPi * ph) : 0.0);
                 f.accel_lsb[k][2] = -2048;
+                // A 1-LSB dither, as real sensors have: constant registers are a stuck IMU.
+                f.accel_lsb[k][1] = static_cast<std::int16_t>((i + k) % 3 - 1);
+                f.gyro_lsb[k][2] = static_cast<std::int16_t>((i + 2 * k) % 3 - 1);
                 f.gyro_lsb[k][1] = static_cast<std::int16_t>(swing ? 2.0 / (kPi / 180.0) * 16.4 * std::sin(2 * kPi * ph) : 0.0);
                 f.mag_lsb[k][0] = f.mag_lsb[k][1] = 32760;
                 f.mag_lsb[k][2] = -32760;

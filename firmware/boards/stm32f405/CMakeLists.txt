@@ -3,7 +3,7 @@
 # to the whole cross build by tools/cmake/arm-none-eabi.cmake).
 add_library(insole_board_stm32f405 STATIC src/clock.cpp src/usart.cpp)
 target_include_directories(insole_board_stm32f405 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(insole_board_stm32f405 PRIVATE insole_warnings)
+target_link_libraries(insole_board_stm32f405 PRIVATE insole_warnings PUBLIC insole_hal_stm32f4)
 target_compile_options(insole_board_stm32f405 PRIVATE -Wconversion -Wsign-conversion)
 
 # The startup code is an object library so the vector table is never dropped from an archive.

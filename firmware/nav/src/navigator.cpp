@@ -34,6 +34,7 @@ template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutp
         return false;
     }
     S dt = nominal_dt_;
+    S gap_s = S(0);  // time beyond one nominal interval that no sample covers (see below)
     if (have_prev_) {
         if (in.t_us <= prev_t_us_) {
             ++health_.time_reversals;
@@ -41,8 +42,12 @@ template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutp
         }
         const double dt_s = static_cast<double>(static_cast<std::uint64_t>(in.t_us) - static_cast<std::uint64_t>(prev_t_us_)) * 1e-6;
         if (dt_s > cfg_.max_dt_s) {
+            // Lost frames and a jump of the clock cannot be told apart here. Integrating this
+            // one sample's rate over the whole gap would turn a swing's 400 deg/s into tens of
+            // degrees of attitude error, so the sample covers one nominal interval and the
+            // covariance alone grows over the rest of the gap.
             ++health_.time_gaps;
-            dt = S(cfg_.max_dt_s);
+            gap_s = S(dt_s) - nominal_dt_;
         } else {
             dt = S(dt_s);
         }
@@ -94,6 +99,7 @@ template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutp
         profile::end(profile::Stage::Mechanize);
         profile::begin(profile::Stage::Predict);
         ekf_.predict(x_.C, a_n, dt);
+        if (gap_s > S(0)) ekf_.predict(x_.C, a_n, gap_s);
         profile::end(profile::Stage::Predict);
         profile::begin(profile::Stage::Zupt);
         if (stance) {

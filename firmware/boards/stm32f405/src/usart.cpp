@@ -4,18 +4,16 @@
 #include "board/board.hpp"
 #include "board/stm32f405_regs.hpp"
 #include "board/usart_regs.hpp"
+#include "hal/stm32f4/gpio.hpp"
 
 namespace board {
 namespace {
 using namespace reg;
 
-void pin_af(std::uint32_t port, unsigned pin, std::uint32_t af) {
-    const std::uint32_t base = gpio::port(port);
-    at(base + gpio::MODER) = (at(base + gpio::MODER) & ~(0x3u << (2 * pin))) | (gpio::MODE_AF << (2 * pin));
-    at(base + gpio::OSPEEDR) |= 0x3u << (2 * pin);  // very high speed
-    const std::uint32_t afr = pin < 8 ? gpio::AFRL : gpio::AFRH;
-    const unsigned sh = 4 * (pin % 8);
-    at(base + afr) = (at(base + afr) & ~(0xFu << sh)) | (af << sh);
+// A USART pin in its alternate function (the GPIO helper enables the port clock).
+void pin_af(std::uint8_t port, std::uint8_t pin, std::uint8_t af) {
+    hal::stm32f4::gpio_configure(hal::stm32f4::Pin{port, pin}, hal::stm32f4::PinMode::Alternate,
+                                 hal::stm32f4::PinSpeed::VeryHigh, af);
 }
 }  // namespace
 
@@ -23,7 +21,6 @@ std::uint32_t apb2_hz() { return sysclk_hz() == kSysclkHz ? kSysclkHz / 2 : sysc
 std::uint32_t apb1_hz() { return sysclk_hz() == kSysclkHz ? kSysclkHz / 4 : sysclk_hz(); }
 
 void Usart::init(UsartPort port, std::uint32_t baud, std::uint32_t pclk_hz) {
-    at(rcc::AHB1ENR) |= rcc::AHB1ENR_GPIOA;
     if (port == UsartPort::Usart1) {
         base_ = usart::USART1;
         at(rcc::APB2ENR) |= usart::APB2ENR_USART1;

@@ -83,7 +83,7 @@ struct NavConfig {
     double align_max_s = 30.0;             // give up waiting for stillness and start anyway
     double initial_yaw_rad = 0.0;
     double step_min_swing_s = 0.15;        // a stance after a shorter swing is not a new step
-    double max_dt_s = 0.1;                 // a larger gap is counted and bridged with this dt
+    double max_dt_s = 0.1;                 // a larger gap is counted; its sample spans one nominal dt, P grows over the gap
     std::uint32_t reorthonormalize_every = 256;
     // Benchmark reference only (insole bench): the covariance predict as the naive dense
     // P = F P F^T + Q with a full 15x15 F instead of the block-sparse in-place one.

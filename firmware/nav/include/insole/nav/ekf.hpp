@@ -191,11 +191,15 @@ public:
 
     // Reference: the same step with a dense F (for tests and the dense benchmark).
     void predict_dense(const Mat3<S>& C, const Vec3<S>& a_n, S dt) {
+        // Coefficient-wise products (the naive triple loop): Eigen's blocked GEMM would pull a
+        // heap fallback into the firmware, which must link no allocator.
         const MatN<S> F = transition(C, a_n, dt);
-        MatN<S> Pn = F * P_ * F.transpose();
+        const MatN<S> FP = F.lazyProduct(P_);
+        MatN<S> Pn = FP.lazyProduct(F.transpose());
         Pn.diagonal() += process_noise_diag(dt);
         P_ = Pn;
-        X_ = (F * X_).eval();
+        const StepCross<S> FX = F.lazyProduct(X_);
+        X_ = FX;
         symmetrize();
         clamp();
     }
