@@ -45,8 +45,8 @@ template <typename S> S from_bits(typename Bits<S>::U u) {
     std::memcpy(&x, &u, sizeof(x));
     return x;
 }
-template <typename S> bool is_nan(S x) { return x != x; }
-template <typename S> bool is_inf(S x) { return x - x != x - x && x == x; }
+template <typename S> bool is_nan(S x) { return __builtin_isnan(x); }  // compiler builtins: no libm
+template <typename S> bool is_inf(S x) { return __builtin_isinf(x) != 0; }
 template <typename S> S nan_value() { return std::numeric_limits<S>::quiet_NaN(); }
 template <typename S> S inf_value() { return std::numeric_limits<S>::infinity(); }
 
