@@ -14,7 +14,7 @@ namespace insole::app {
 namespace {
 
 const char kHelp[] = R"(usage: insole sim SCENARIO -o RECORDING [--seed N] [--truth TRUTH.csv] [--board NAME]
-                 [--fault SPEC[,SPEC...]] [--faults FILE.json]
+                 [--fault SPEC[,SPEC...]] [--faults FILE.json] [--through-emulator]
 
 Simulate a scenario of the simulated world and write the board's raw frames (8 x MPU9250 +
 AK8963 registers at 400 Hz, channel INSOLE_RAW) as a canonical recording; 'insole replay'
@@ -36,8 +36,32 @@ fuses and navigates it.
                         nan:N@T  (N frames at T written as NaN/Inf fused samples)
                         magdisturb:S0-S1  (strong steel along path metres S0..S1)
                         still:D@T|mid  (stand still D s at the first stance after T)
+                        spiburst:I@T[:D]  (every SPI transfer to IMU I fails for D s, or "40f"
+                                           frames; default 0.1 s)
+                        i2cburst:I@T[:D]  (IMU I's AK8963 NACKs its I2C master for D)
+                      spiburst and i2cburst need --through-emulator
   --faults FILE       the same from {"faults": ["SPEC", ...]}
+  --through-emulator  feed each IMU's simulated counts to a register-level MPU9250 + AK8963
+                      emulator and write what the unchanged hal/mpu9250 driver reads from it over
+                      the emulated SPI bus at 400 Hz (init sequence first, burst reads, AK8963 via
+                      the I2C master at its own 100 Hz), with the driver's per-IMU health on
+                      channel INSOLE_DRIVER every 40 frames. Accel/gyro counts equal the direct
+                      path's; the magnetometer samples arrive at the AK8963's own phase.
 )";
+
+std::string driver_text(const world::SimSummary& s) {
+    if (!s.through_emulator) return "";
+    const world::DriverSummary& d = s.driver;
+    char b[320];
+    std::snprintf(b, sizeof b,
+                  "; through the emulator: init %d frames, %llu IMU-frames without a sample, %llu transfer errors "
+                  "(%llu injected), %llu NACKs, %llu timeouts, %llu re-inits, at most %u transfers per IMU per frame",
+                  d.init_frames, static_cast<unsigned long long>(d.imu_frames_missing),
+                  static_cast<unsigned long long>(d.transfer_errors), static_cast<unsigned long long>(d.injected_errors),
+                  static_cast<unsigned long long>(d.nacks), static_cast<unsigned long long>(d.timeouts),
+                  static_cast<unsigned long long>(d.reinits), d.max_transfers_per_frame);
+    return b;
+}
 
 std::string fault_text(const world::FaultPlan& p, const world::SimSummary& s) {
     if (p.empty()) return "";
@@ -53,7 +77,7 @@ std::string fault_text(const world::FaultPlan& p, const world::SimSummary& s) {
 int run_sim(const Args& argv) {
     const cli::ParsedArgs args = cli::parse_args(
         argv, {{"--output", true, "-o"}, {"--seed", true}, {"--truth", true}, {"--board", true},
-                     {"--fault", true}, {"--faults", true}});
+                     {"--fault", true}, {"--faults", true}, {"--through-emulator"}});
     if (args.help) {
         std::fputs(kHelp, stdout);
         return cli::kExitOk;
@@ -69,6 +93,9 @@ int run_sim(const Args& argv) {
     } catch (const world::WorldError& e) {
         throw cli::UsageError(e.what());
     }
+    opt.through_emulator = args.flag("--through-emulator");
+    if (opt.faults.has_bus_faults() && !opt.through_emulator)
+        throw cli::UsageError("spiburst/i2cburst faults are injected in the emulated bus: add --through-emulator");
     const world::Scenario scenario = world::load_scenario(args.positional[0]);
     const world::Board board = world::load_board(args.value("--board").value_or(world::kDefaultBoard));
     // Progress only for long scenarios (more than 10 simulated minutes).
@@ -81,11 +108,12 @@ int run_sim(const Args& argv) {
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::fprintf(stderr,
                  "insole sim: wrote %s: scenario %s, board %s, seed %llu: %llu frames (%.1f s), %d steps, %.1f m, "
-                 "%zu dipoles, %d steps labelled quasi-static, %zu landmark crossings%s%s%s; %.2f s wall\n",
+                 "%zu dipoles, %d steps labelled quasi-static, %zu landmark crossings%s%s%s%s; %.2f s wall\n",
                  opt.recording_path.c_str(), scenario.name.c_str(), board.name.c_str(),
                  static_cast<unsigned long long>(opt.seed), static_cast<unsigned long long>(s.frames), s.duration_s,
                  s.steps, s.distance_m, s.dipoles, s.qsf_steps, s.landmark_crossings,
-                 opt.truth_path.empty() ? "" : ", truth ", opt.truth_path.c_str(), fault_text(opt.faults, s).c_str(), wall_s);
+                 opt.truth_path.empty() ? "" : ", truth ", opt.truth_path.c_str(), fault_text(opt.faults, s).c_str(),
+                 driver_text(s).c_str(), wall_s);
     return cli::kExitOk;
 }
 

@@ -105,6 +105,10 @@ bool RecordingReader::accept(const Event& ev, Record& rec, bool want_raw) {
     }
     rec.kind = Record::Kind::Imu;
     Sample& out = rec.imu;
+    if (ev.channel == kDriverChannel) {
+        ++report_.driver_health_events;
+        return false;
+    }
     if (ev.channel != kImuChannel) {
         ++report_.unknown_channel_events;
         ++report_.unknown_channels[ev.channel];

@@ -21,4 +21,6 @@ void RecordingWriter::write(const insole::imu_sample_t& sample) { put(kImuChanne
 
 void RecordingWriter::write(const insole::raw_frame_t& frame) { put(kRawChannel, frame.t_us, frame); }
 
+void RecordingWriter::write(const insole::driver_health_t& health) { put(kDriverChannel, health.t_us, health); }
+
 }  // namespace insole::recording

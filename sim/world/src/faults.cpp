@@ -31,7 +31,7 @@ int imu_index(const std::string& spec, const std::string& text) {
 
 void add_one(const std::string& spec, FaultPlan& p) {
     const auto colon = spec.find(':');
-    if (colon == std::string::npos) bad(spec, "expected KIND:ARGS (dead, stuck, saturated, magabsent, drop, jump, nan, magdisturb, still)");
+    if (colon == std::string::npos) bad(spec, "expected KIND:ARGS (dead, stuck, saturated, magabsent, drop, jump, nan, magdisturb, still, spiburst, i2cburst)");
     const std::string kind = spec.substr(0, colon);
     std::string args = spec.substr(colon + 1);
     double until = std::numeric_limits<double>::infinity();
@@ -55,6 +55,28 @@ void add_one(const std::string& spec, FaultPlan& p) {
         f.from_s = need_at();
         f.until_s = until;
         if (f.until_s <= f.from_s) bad(spec, "ends before it starts");
+        p.imu.push_back(f);
+    } else if (kind == "spiburst" || kind == "i2cburst") {
+        ImuFault f;
+        f.kind = kind == "spiburst" ? ImuFault::Kind::SpiBurst : ImuFault::Kind::I2cBurst;
+        f.imu = imu_index(spec, what);
+        std::string len = "0.1s";
+        if (const auto c = at.find(':'); c != std::string::npos) {
+            len = at.substr(c + 1);
+            at.resize(c);
+            if (until != std::numeric_limits<double>::infinity()) bad(spec, "give either :DURATION or ~T2, not both");
+        }
+        f.from_s = need_at();
+        if (until != std::numeric_limits<double>::infinity()) {
+            f.until_s = until;
+        } else if (len.size() > 1 && len.back() == 'f') {
+            const double n = number(spec, len.substr(0, len.size() - 1), "frame count", "");
+            if (n < 1 || n != std::floor(n) || n > 1e7) bad(spec, "frame count must be a positive integer");
+            f.frames = static_cast<int>(n);
+        } else {
+            f.until_s = f.from_s + number(spec, len, "duration", "s");
+        }
+        if (f.frames == 0 && f.until_s <= f.from_s) bad(spec, "ends before it starts");
         p.imu.push_back(f);
     } else if (kind == "magabsent") {
         ImuFault f;
@@ -84,7 +106,7 @@ void add_one(const std::string& spec, FaultPlan& p) {
         if (p.still_s <= 0.0) bad(spec, "duration must be positive");
         p.still_after_s = (at.empty() || at == "mid") ? -1.0 : number(spec, at, "time", "s");
     } else {
-        bad(spec, "unknown kind '" + kind + "' (dead, stuck, saturated, magabsent, drop, jump, nan, magdisturb, still)");
+        bad(spec, "unknown kind '" + kind + "' (dead, stuck, saturated, magabsent, drop, jump, nan, magdisturb, still, spiburst, i2cburst)");
     }
     p.specs.push_back(spec);
 }

@@ -9,6 +9,8 @@
 
 #include "insole/world/raw_frame.hpp"
 
+#include "insole/emul/emulated_array.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -113,7 +115,8 @@ nlohmann::json info_json(const Scenario& s, const Board& b, const ImuArrayModel&
               {"bias_correlation_s", m.bias_correlation_s},
               {"gyro_turn_on_bias_dps", m.gyro_turn_on_bias_dps},
               {"accel_turn_on_bias_mg", m.accel_turn_on_bias_mg}}},
-            {"faults", opt.faults.specs}};
+            {"faults", opt.faults.specs},
+            {"through_emulator", opt.through_emulator}};
 }
 
 
@@ -161,6 +164,9 @@ public:
                 raw.mag_status[i] = 0;
                 for (int a = 0; a < 3; ++a) raw.mag[i][a] = 0;
                 break;
+            case ImuFault::Kind::SpiBurst:
+            case ImuFault::Kind::I2cBurst:
+                break;  // injected in the emulated transport (EmulatedFrontEnd)
             }
         }
     }
@@ -169,6 +175,110 @@ private:
     const FaultPlan& plan_;
     bool frozen_[64] = {};
     std::int16_t hold_[64][9] = {};
+};
+
+// The board's sensor front end through the emulator and the unchanged driver: the simulator's
+// counts in, the driver's decoded frame out (same accel/gyro counts; the AK8963 samples at its
+// own 100 Hz phase), bus faults switched on and off in the emulated transport.
+class EmulatedFrontEnd {
+public:
+    static constexpr std::int64_t kHealthEvery = 40;  // INSOLE_DRIVER every 40 frames (10 Hz)
+
+    EmulatedFrontEnd(const Board& b, const FaultPlan& p, double rate_hz) : array_(asa_of(b)) {
+        if (b.accel_range_g != 16 || b.gyro_range_dps != 2000)
+            throw WorldError(b.source + ": --through-emulator needs accel_range_g 16 and gyro_range_dps 2000 (the "
+                                        "driver configures +-16 g, +-2000 deg/s)");
+        for (ImuFault f : p.imu) {
+            if (!f.bus()) continue;
+            if (f.frames > 0) f.until_s = f.from_s + (f.frames - 0.5) / rate_hz;
+            bursts_.push_back(f);
+        }
+    }
+
+    void apply(std::int64_t i, double t_s, bool last, insole::raw_frame_t& raw, recording::RecordingWriter& rec,
+               DriverSummary& sum) {
+        emul::ArrayCounts in;
+        for (std::size_t m = 0; m < kN; ++m)
+            for (int a = 0; a < 3; ++a) {
+                in.accel[m][a] = raw.accel[m][a];
+                in.gyro[m][a] = raw.gyro[m][a];
+                in.mag[m][a] = raw.mag[m][a];
+            }
+        if (i == 0) {
+            sum.init_frames = array_.start(in);
+            if (sum.init_frames < 0)
+                throw WorldError("--through-emulator: the driver did not bring all eight IMUs up within 2000 frames");
+        }
+        bool spi[kN] = {}, nack[kN] = {};
+        for (const ImuFault& f : bursts_) {
+            const bool on = t_s >= f.from_s && t_s < f.until_s;
+            (f.kind == ImuFault::Kind::SpiBurst ? spi : nack)[f.imu] |= on;
+        }
+        for (std::size_t m = 0; m < kN; ++m) {
+            array_.set_spi_errors(m, spi[m]);
+            array_.set_ak_nack(m, nack[m]);
+        }
+        hal::mpu9250::ImuFrame f;
+        sum.imu_frames_missing += kN - array_.frame(in, f);
+        for (std::size_t m = 0; m < kN; ++m) {
+            for (int a = 0; a < 3; ++a) {
+                raw.accel[m][a] = f.accel_lsb[m][a];
+                raw.gyro[m][a] = f.gyro_lsb[m][a];
+                raw.mag[m][a] = f.mag_lsb[m][a];
+            }
+            raw.mag_status[m] = static_cast<std::int8_t>(f.mag_status[m]);
+            raw.imu_status[m] = static_cast<std::int8_t>(f.imu_status[m]);
+        }
+        if (i % kHealthEvery == kHealthEvery - 1 || last) {
+            rec.write(health(raw));
+            ++sum.health_events;
+        }
+        if (last) {
+            for (std::size_t m = 0; m < kN; ++m) {
+                const emul::ImuBusHealth h = array_.health(m);
+                sum.transfer_errors += h.driver.transfer_errors;
+                sum.nacks += h.driver.nacks;
+                sum.timeouts += h.driver.timeouts;
+                sum.reinits += h.driver.reinits;
+                sum.injected_errors += h.injected_errors;
+                sum.max_transfers_per_frame = std::max(sum.max_transfers_per_frame, h.max_transfers_per_frame);
+            }
+        }
+    }
+
+private:
+    static constexpr std::size_t kN = hal::mpu9250::kArraySize;
+    static std::array<std::array<std::uint8_t, 3>, kN> asa_of(const Board& b) {
+        std::array<std::array<std::uint8_t, 3>, kN> a{};
+        for (std::size_t m = 0; m < kN; ++m)
+            for (std::size_t k = 0; k < 3; ++k) a[m][k] = static_cast<std::uint8_t>(b.imus[m].asa[k]);
+        return a;
+    }
+    insole::driver_health_t health(const insole::raw_frame_t& raw) const {
+        insole::driver_health_t d{};
+        d.t_us = raw.t_us;
+        d.frame = raw.frame;
+        const auto c32 = [](std::uint64_t v) { return static_cast<std::int32_t>(std::min<std::uint64_t>(v, INT32_MAX)); };
+        for (std::size_t m = 0; m < kN; ++m) {
+            const emul::ImuBusHealth h = array_.health(m);
+            d.state[m] = static_cast<std::int8_t>(h.state);
+            d.transfer_errors[m] = c32(h.driver.transfer_errors);
+            d.nacks[m] = c32(h.driver.nacks);
+            d.timeouts[m] = c32(h.driver.timeouts);
+            d.dead_frames[m] = c32(h.driver.dead_frames);
+            d.reinits[m] = c32(h.driver.reinits);
+            d.config_drift[m] = c32(h.driver.config_drift);
+            d.id_failures[m] = c32(h.driver.who_am_i_failures + h.driver.mag_id_failures);
+            d.good_frames[m] = c32(h.driver.frames);
+            d.mag_samples[m] = c32(h.driver.mag_samples);
+            d.injected_errors[m] = c32(h.injected_errors);
+            d.max_transfers_per_frame[m] = c32(h.max_transfers_per_frame);
+        }
+        return d;
+    }
+
+    emul::EmulatedArray array_;
+    std::vector<ImuFault> bursts_;
 };
 
 // Time of the motion -> time written (clock jumps and the inserted still period).
@@ -237,6 +347,10 @@ SimSummary simulate(const Scenario& s, const Board& board, const SimOptions& opt
         tl.still_s = plan.still_s;
     }
     ImuFaultInjector inject(plan);
+    if (plan.has_bus_faults() && !opt.through_emulator)
+        throw WorldError("spiburst/i2cburst faults need --through-emulator (they are injected in the emulated bus)");
+    std::unique_ptr<EmulatedFrontEnd> front;
+    sum.through_emulator = opt.through_emulator;
     std::mt19937_64 drop_rng(opt.seed * 0x9E3779B97F4A7C15ull + 3u);
     std::uniform_real_distribution<double> uni(0.0, 1.0);
     std::unique_ptr<nav::ArrayFusion<double>> nonfinite_fusion;
@@ -250,6 +364,7 @@ SimSummary simulate(const Scenario& s, const Board& board, const SimOptions& opt
     info.nominal_rate_hz = s.rate_hz;
     info.json = info_json(s, board, imus, opt, sum).dump();
     recording::RecordingWriter rec(opt.recording_path, info);
+    if (opt.through_emulator) front = std::make_unique<EmulatedFrontEnd>(board, plan, s.rate_hz);
     std::unique_ptr<recording::TrajectoryCsvWriter> truth;
     if (!opt.truth_path.empty()) truth = std::make_unique<recording::TrajectoryCsvWriter>(opt.truth_path);
 
@@ -270,6 +385,7 @@ SimSummary simulate(const Scenario& s, const Board& board, const SimOptions& opt
         }
         const auto t_out_us = static_cast<std::int64_t>(std::llround(tl.written(t_s) * 1e6));
         imus.frame(i, t_out_us, k, ang_acc_b, &field, raw);
+        if (front) front->apply(i, t_s, i + 1 == frames, raw, rec, sum.driver);
         inject.apply(t_s, raw);
         bool nonfinite = false;
         for (const auto& nf : plan.nonfinite)

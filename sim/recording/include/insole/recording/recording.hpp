@@ -6,6 +6,7 @@
 
 #include "insole/recording/event_log.hpp"
 
+#include <insole/driver_health_t.hpp>
 #include <insole/imu_sample_t.hpp>
 #include <insole/raw_frame_t.hpp>
 #include <insole/recording_info_t.hpp>
@@ -20,6 +21,8 @@ namespace insole::recording {
 inline const std::string kInfoChannel = "INSOLE_INFO";
 inline const std::string kImuChannel = "INSOLE_IMU";
 inline const std::string kRawChannel = "INSOLE_RAW";
+// The driver's per-IMU health of a through-emulator simulation (insole.driver_health_t).
+inline const std::string kDriverChannel = "INSOLE_DRIVER";
 inline const std::string kRecordingFormat = "insole-recording/1";
 
 struct Sample {
@@ -49,6 +52,7 @@ struct ReadReport {
     std::uint64_t undecodable_events = 0;  // INSOLE_IMU/INFO payload that does not decode
     std::uint64_t extra_info_events = 0;   // INSOLE_INFO after the first event
     std::uint64_t unknown_channel_events = 0;
+    std::uint64_t driver_health_events = 0;  // INSOLE_DRIVER (not samples; passed over)
     std::map<std::string, std::uint64_t> unknown_channels;  // channel -> events skipped
     std::vector<std::string> problems;     // first kMaxProblems messages, one per event
     std::uint64_t problem_count = 0;
@@ -114,6 +118,7 @@ public:
 
     void write(const insole::imu_sample_t& sample);
     void write(const insole::raw_frame_t& frame);  // INSOLE_RAW, timestamp t_us
+    void write(const insole::driver_health_t& health);  // INSOLE_DRIVER, timestamp t_us
     void close() { log_.close(); }
     void flush() { log_.flush(); }  // the file is a valid recording up to the last write
 

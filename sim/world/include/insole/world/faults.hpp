@@ -11,6 +11,9 @@
 //   nan:N@T           N frames from T written as fused INSOLE_IMU samples with NaN / +-Inf
 //   magdisturb:S0-S1  strong dipoles (300 A m^2, every 1.5 m, 0.6 m away) along path metres S0..S1
 //   still:D@T         the walker stands still for D s at the first stance after T (T "mid" = halfway)
+//   spiburst:I@T[:D]  every SPI transfer to IMU I fails from T for D (s, or "40f" frames; default
+//                     0.1 s); only with --through-emulator (injected in the emulated transport)
+//   i2cburst:I@T[:D]  IMU I's AK8963 NACKs every I2C-master transaction from T for D (same form)
 // Every fault may end with "~T2" (not magabsent, drop, magdisturb): it lasts until T2.
 #pragma once
 
@@ -21,11 +24,13 @@
 namespace insole::world {
 
 struct ImuFault {
-    enum class Kind { Dead, Stuck, Saturated, MagAbsent };
+    enum class Kind { Dead, Stuck, Saturated, MagAbsent, SpiBurst, I2cBurst };
     Kind kind = Kind::Dead;
     int imu = 0;
     double from_s = 0.0;
     double until_s = std::numeric_limits<double>::infinity();
+    int frames = 0;  // bursts given in frames ("40f"): until_s is set from the frame rate
+    bool bus() const { return kind == Kind::SpiBurst || kind == Kind::I2cBurst; }
 };
 
 struct FaultPlan {
@@ -49,6 +54,11 @@ struct FaultPlan {
     std::vector<std::string> specs;  // as given, for the INSOLE_INFO json
 
     bool empty() const { return specs.empty(); }
+    bool has_bus_faults() const {
+        for (const auto& f : imu)
+            if (f.bus()) return true;
+        return false;
+    }
 };
 
 // Adds one or more comma-separated SPECs; throws WorldError "fault 'SPEC': what is wrong".

@@ -22,6 +22,19 @@ struct SimOptions {
     std::string truth_path;                // empty: none (then no landmarks CSV either)
     std::function<void(double done_fraction)> progress;  // called at every 10 % done
     FaultPlan faults;                      // injected faults (faults.hpp); empty: nominal
+    // Run the counts through eight register-level emulators read by the unchanged hal/mpu9250
+    // driver over the emulated SPI bus (init, bursts, AK8963 via the I2C master); the recording
+    // holds what the driver decoded and its health on INSOLE_DRIVER. Needed by spiburst/i2cburst.
+    bool through_emulator = false;
+};
+
+// What the driver did in a through-emulator run (totals over the eight IMUs unless per IMU).
+struct DriverSummary {
+    int init_frames = 0;                 // frames of the init sequence before frame 0
+    std::uint64_t imu_frames_missing = 0;  // IMU-frames without a fresh sample
+    std::uint64_t transfer_errors = 0, nacks = 0, timeouts = 0, reinits = 0, injected_errors = 0;
+    std::uint32_t max_transfers_per_frame = 0;  // of any IMU in any frame
+    std::uint64_t health_events = 0;     // INSOLE_DRIVER messages written
 };
 
 struct SimSummary {
@@ -35,6 +48,8 @@ struct SimSummary {
     std::string landmarks_path;        // written beside the truth CSV
     std::uint64_t frames_dropped = 0;  // by a drop fault
     std::uint64_t frames_nonfinite = 0;  // written as non-finite fused samples by a nan fault
+    bool through_emulator = false;
+    DriverSummary driver;                // when through_emulator
 };
 
 // "dir/truth.csv" -> "dir/truth_landmarks.csv".
