@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <vector>
 
 namespace {
@@ -112,6 +114,47 @@ TEST(WorldThroughEmulator, NominalDecodesTheSameCountsAsTheDirectPath) {
         EXPECT_LE(last.max_transfers_per_frame[i], 2);
     }
     EXPECT_EQ(emu.sum.driver.imu_frames_missing, 0u);
+}
+
+std::string file_text(const std::string& path) {
+    std::ifstream f(path);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+// Final x, y of a trajectory CSV (columns t,x,y,...).
+std::pair<double, double> final_xy(const std::string& csv) {
+    const std::string text = file_text(csv);
+    const std::size_t last = text.find_last_of('\n', text.size() - 2);
+    std::stringstream row(text.substr(last + 1));
+    std::string t, x, y;
+    std::getline(row, t, ',');
+    std::getline(row, x, ',');
+    std::getline(row, y, ',');
+    return {std::atof(x.c_str()), std::atof(y.c_str())};
+}
+
+TEST(WorldThroughEmulator, ReplayOfBothPathsAgrees) {
+    simulate_run("replay_direct", false);
+    simulate_run("replay_emulated", true);
+    const auto replay = [](const std::string& tag, const std::string& method) {
+        const std::string csv = temp_path(tag + "_" + method + ".csv");
+        const std::string cmd = std::string("'") + INSOLE_CLI_PATH + "' replay '" + temp_path(tag + ".lcm") + "' --csv '" +
+                                csv + "' --method " + method + " >/dev/null 2>&1";
+        EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+        return csv;
+    };
+    // Pure ZUPT ignores the magnetometer: the same accel/gyro counts give the same trajectory.
+    const std::string zd = replay("replay_direct", "zupt"), ze = replay("replay_emulated", "zupt");
+    EXPECT_GT(file_text(zd).size(), 100000u);
+    EXPECT_TRUE(file_text(zd) == file_text(ze)) << "pure ZUPT trajectories differ";
+    // The heading aid sees the AK8963 samples at the emulated chip's own phase: close, not equal.
+    const auto pd = final_xy(replay("replay_direct", "proposed")), pe = final_xy(replay("replay_emulated", "proposed"));
+    EXPECT_NEAR(pe.first, pd.first, 0.05);
+    EXPECT_NEAR(pe.second, pd.second, 0.05);
+    std::printf("[ measured ] proposed final x/y direct %.3f/%.3f, through the emulator %.3f/%.3f m\n", pd.first,
+                pd.second, pe.first, pe.second);
 }
 
 // First frame index at or after t_s.
