@@ -39,7 +39,9 @@ fuses and navigates it.
                         spiburst:I@T[:D]  (every SPI transfer to IMU I fails for D s, or "40f"
                                            frames; default 0.1 s)
                         i2cburst:I@T[:D]  (IMU I's AK8963 NACKs its I2C master for D)
-                      spiburst and i2cburst need --through-emulator
+                        spigarbage:I@T[:D]  (every SPI read of IMU I returns random bytes, the
+                                             bus reporting success, for D)
+                      spiburst, i2cburst and spigarbage need --through-emulator
   --faults FILE       the same from {"faults": ["SPEC", ...]}
   --through-emulator  feed each IMU's simulated counts to a register-level MPU9250 + AK8963
                       emulator and write what the unchanged hal/mpu9250 driver reads from it over
@@ -95,7 +97,7 @@ int run_sim(const Args& argv) {
     }
     opt.through_emulator = args.flag("--through-emulator");
     if (opt.faults.has_bus_faults() && !opt.through_emulator)
-        throw cli::UsageError("spiburst/i2cburst faults are injected in the emulated bus: add --through-emulator");
+        throw cli::UsageError("spiburst/i2cburst/spigarbage faults are injected in the emulated bus: add --through-emulator");
     const world::Scenario scenario = world::load_scenario(args.positional[0]);
     const world::Board board = world::load_board(args.value("--board").value_or(world::kDefaultBoard));
     // Progress only for long scenarios (more than 10 simulated minutes).

@@ -230,10 +230,44 @@ TEST(WorldThroughEmulator, I2cNackBurstStopsTheMagnetometerAndRecovers) {
         }
 }
 
+TEST(WorldThroughEmulator, GarbageReadsAreCaughtByTheConfigCheckWithinFourFrames) {
+    // The bus reports success; only the driver's periodic config-table check (every 4 frames)
+    // can tell: the read-back mismatches, the repair fails, the chip is re-initialised.
+    const SimRun r = simulate_run("spigarbage", true, "spigarbage:3@5:0.1s");
+    const std::size_t on = frame_at(5.0), off = frame_at(5.1);
+    std::size_t first_dead = 0, back = 0;
+    for (std::size_t n = 0; n < r.frames.size(); ++n) {
+        for (int i = 0; i < 8; ++i) {
+            if (i != kImu) {
+                ASSERT_TRUE(alive(r.frames[n], i)) << "frame " << n << " IMU " << i;
+            }
+        }
+        if (n >= on && first_dead == 0 && !alive(r.frames[n], kImu)) first_dead = n;
+        if (n >= off && back == 0 && alive(r.frames[n], kImu)) back = n;
+    }
+    ASSERT_GT(first_dead, 0u);
+    EXPECT_LE(first_dead - on, 4u);
+    ASSERT_GT(back, off);
+    const auto& h = r.health.back();
+    EXPECT_EQ(h.state[kImu], 3);
+    EXPECT_GT(h.injected_errors[kImu], 0);
+    EXPECT_GE(h.reinits[kImu], 1);
+    EXPECT_GT(h.config_drift[kImu] + h.id_failures[kImu], 0);
+    // A frame that finds drift costs 4 transfers (burst, check read, repair write, read-back):
+    // more than the 2 of hal/mpu9250/README.md, which holds for every other state.
+    EXPECT_LE(h.max_transfers_per_frame[kImu], 4);
+    for (int i = 0; i < 8; ++i) {
+        if (i != kImu) {
+            EXPECT_LE(h.max_transfers_per_frame[i], 2) << i;
+        }
+    }
+}
+
 TEST(WorldThroughEmulator, BusFaultSpecsAreCheckedAndNeedTheEmulator) {
     FaultPlan p;
-    add_faults("spiburst:2@10:40f,i2cburst:5@3~3.5", p);
-    ASSERT_EQ(p.imu.size(), 2u);
+    add_faults("spiburst:2@10:40f,i2cburst:5@3~3.5,spigarbage:1@4", p);
+    ASSERT_EQ(p.imu.size(), 3u);
+    EXPECT_TRUE(p.imu[2].bus());
     EXPECT_EQ(p.imu[0].frames, 40);
     EXPECT_EQ(p.imu[0].imu, 2);
     EXPECT_DOUBLE_EQ(p.imu[1].until_s, 3.5);

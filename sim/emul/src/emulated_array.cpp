@@ -103,6 +103,12 @@ void EmulatedArray::set_spi_errors(std::size_t imu, bool on) {
     impl_->chip[imu]->fail_transfers(on ? std::numeric_limits<std::uint32_t>::max() : 0u);
 }
 
+void EmulatedArray::set_spi_garbage(std::size_t imu, bool on) {
+    Mpu9250Emul& c = *impl_->chip[imu];
+    if (on != garbage_on_[imu]) c.set_garbage_reads(on, 0x9E3779B9u + static_cast<std::uint32_t>(imu));
+    garbage_on_[imu] = on;
+}
+
 void EmulatedArray::set_ak_nack(std::size_t imu, bool on) { impl_->chip[imu]->set_ak_nack(on); }
 
 ImuBusHealth EmulatedArray::health(std::size_t imu) const {
@@ -111,7 +117,7 @@ ImuBusHealth EmulatedArray::health(std::size_t imu) const {
     h.driver = m.imu[imu]->counters();
     h.state = m.imu[imu]->state();
     h.transfers = m.chip[imu]->stats().transfers;
-    h.injected_errors = m.chip[imu]->stats().failed_transfers;
+    h.injected_errors = m.chip[imu]->stats().failed_transfers + m.chip[imu]->stats().garbage_transfers;
     h.max_transfers_per_frame = m.max_per_frame[imu];
     return h;
 }

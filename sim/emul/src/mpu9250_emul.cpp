@@ -317,6 +317,16 @@ bool Mpu9250Emul::transfer(const std::uint8_t* send, std::size_t send_len, std::
         for (std::size_t i = 0; i < recv_len; ++i) recv[i] = 0xFF;
         return true;
     }
+    if (garbage_ && recv_len > 0 && send_len > 0 && (send[0] & hal::mpu9250::kSpiReadFlag)) {
+        ++stats_.garbage_transfers;
+        for (std::size_t i = 0; i < recv_len; ++i) {
+            garbage_state_ ^= garbage_state_ << 13;
+            garbage_state_ ^= garbage_state_ >> 17;
+            garbage_state_ ^= garbage_state_ << 5;
+            recv[i] = static_cast<std::uint8_t>(garbage_state_ >> 24);
+        }
+        return true;
+    }
     if (send_len == 0) return false;
     std::uint8_t r = send[0] & 0x7F;
     if (send[0] & hal::mpu9250::kSpiReadFlag) {

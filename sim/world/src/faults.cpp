@@ -31,7 +31,7 @@ int imu_index(const std::string& spec, const std::string& text) {
 
 void add_one(const std::string& spec, FaultPlan& p) {
     const auto colon = spec.find(':');
-    if (colon == std::string::npos) bad(spec, "expected KIND:ARGS (dead, stuck, saturated, magabsent, drop, jump, nan, magdisturb, still, spiburst, i2cburst)");
+    if (colon == std::string::npos) bad(spec, "expected KIND:ARGS (dead, stuck, saturated, magabsent, drop, jump, nan, magdisturb, still, spiburst, i2cburst, spigarbage)");
     const std::string kind = spec.substr(0, colon);
     std::string args = spec.substr(colon + 1);
     double until = std::numeric_limits<double>::infinity();
@@ -56,9 +56,11 @@ void add_one(const std::string& spec, FaultPlan& p) {
         f.until_s = until;
         if (f.until_s <= f.from_s) bad(spec, "ends before it starts");
         p.imu.push_back(f);
-    } else if (kind == "spiburst" || kind == "i2cburst") {
+    } else if (kind == "spiburst" || kind == "i2cburst" || kind == "spigarbage") {
         ImuFault f;
-        f.kind = kind == "spiburst" ? ImuFault::Kind::SpiBurst : ImuFault::Kind::I2cBurst;
+        f.kind = kind == "spiburst"   ? ImuFault::Kind::SpiBurst
+                 : kind == "i2cburst" ? ImuFault::Kind::I2cBurst
+                                      : ImuFault::Kind::SpiGarbage;
         f.imu = imu_index(spec, what);
         std::string len = "0.1s";
         if (const auto c = at.find(':'); c != std::string::npos) {
@@ -106,7 +108,7 @@ void add_one(const std::string& spec, FaultPlan& p) {
         if (p.still_s <= 0.0) bad(spec, "duration must be positive");
         p.still_after_s = (at.empty() || at == "mid") ? -1.0 : number(spec, at, "time", "s");
     } else {
-        bad(spec, "unknown kind '" + kind + "' (dead, stuck, saturated, magabsent, drop, jump, nan, magdisturb, still, spiburst, i2cburst)");
+        bad(spec, "unknown kind '" + kind + "' (dead, stuck, saturated, magabsent, drop, jump, nan, magdisturb, still, spiburst, i2cburst, spigarbage)");
     }
     p.specs.push_back(spec);
 }

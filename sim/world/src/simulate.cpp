@@ -166,6 +166,7 @@ public:
                 break;
             case ImuFault::Kind::SpiBurst:
             case ImuFault::Kind::I2cBurst:
+            case ImuFault::Kind::SpiGarbage:
                 break;  // injected in the emulated transport (EmulatedFrontEnd)
             }
         }
@@ -209,14 +210,15 @@ public:
             if (sum.init_frames < 0)
                 throw WorldError("--through-emulator: the driver did not bring all eight IMUs up within 2000 frames");
         }
-        bool spi[kN] = {}, nack[kN] = {};
+        bool spi[kN] = {}, nack[kN] = {}, garbage[kN] = {};
         for (const ImuFault& f : bursts_) {
             const bool on = t_s >= f.from_s && t_s < f.until_s;
-            (f.kind == ImuFault::Kind::SpiBurst ? spi : nack)[f.imu] |= on;
+            (f.kind == ImuFault::Kind::SpiBurst ? spi : f.kind == ImuFault::Kind::I2cBurst ? nack : garbage)[f.imu] |= on;
         }
         for (std::size_t m = 0; m < kN; ++m) {
             array_.set_spi_errors(m, spi[m]);
             array_.set_ak_nack(m, nack[m]);
+            array_.set_spi_garbage(m, garbage[m]);
         }
         hal::mpu9250::ImuFrame f;
         sum.imu_frames_missing += kN - array_.frame(in, f);
@@ -348,7 +350,7 @@ SimSummary simulate(const Scenario& s, const Board& board, const SimOptions& opt
     }
     ImuFaultInjector inject(plan);
     if (plan.has_bus_faults() && !opt.through_emulator)
-        throw WorldError("spiburst/i2cburst faults need --through-emulator (they are injected in the emulated bus)");
+        throw WorldError("spiburst/i2cburst/spigarbage faults need --through-emulator (they are injected in the emulated bus)");
     std::unique_ptr<EmulatedFrontEnd> front;
     sum.through_emulator = opt.through_emulator;
     std::mt19937_64 drop_rng(opt.seed * 0x9E3779B97F4A7C15ull + 3u);

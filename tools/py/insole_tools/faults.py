@@ -32,8 +32,9 @@ ROWS = [
     ("still {still} s mid-walk", "still:{still}@mid", None),
     ("SPI error burst 0.1 s", "spiburst:3@{t}s:0.1s", "imu"),
     ("AK8963 NACK burst 0.5 s", "i2cburst:3@{t}s:0.5s", "mag"),
+    ("SPI garbage reads 0.1 s", "spigarbage:3@{t}s:0.1s", "imu"),
 ]
-BUS = ("spiburst", "i2cburst")  # injected in the emulated transport: need --through-emulator
+BUS = ("spiburst", "i2cburst", "spigarbage")  # injected in the emulated transport: need --through-emulator
 
 
 def run(cmd, log):

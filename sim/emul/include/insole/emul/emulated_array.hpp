@@ -30,7 +30,7 @@ struct ImuBusHealth {
     hal::mpu9250::Counters driver{};
     hal::mpu9250::State state = hal::mpu9250::State::Uninitialized;
     std::uint32_t transfers = 0;                // bus transfers the driver made
-    std::uint32_t injected_errors = 0;          // transfers failed by an injected SPI burst
+    std::uint32_t injected_errors = 0;          // transfers failed or garbled by an injected SPI burst
     std::uint32_t max_transfers_per_frame = 0;  // most transfers in one frame (bounded poll)
 };
 
@@ -53,9 +53,11 @@ public:
     // driver polls every IMU once. Returns the number of IMUs with a fresh sample.
     std::size_t frame(const ArrayCounts& in, hal::mpu9250::ImuFrame& out);
 
-    // Fault injection in the transport. SPI: every transfer to chip `imu` fails (the bus reports
-    // an error) while on. I2C: the AK8963 behind chip `imu`'s I2C master NACKs (slave 0 and 4).
+    // Fault injection in the transport. SPI errors: every transfer to chip `imu` fails (the bus
+    // reports an error) while on. I2C: the AK8963 behind chip `imu`'s I2C master NACKs (slave 0 and 4).
     void set_spi_errors(std::size_t imu, bool on);
+    // SPI garbage: every read of chip `imu` returns pseudo-random bytes, the bus reports success.
+    void set_spi_garbage(std::size_t imu, bool on);
     void set_ak_nack(std::size_t imu, bool on);
 
     ImuBusHealth health(std::size_t imu) const;
@@ -64,6 +66,7 @@ public:
 private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
+    std::array<bool, hal::mpu9250::kArraySize> garbage_on_{};
 };
 
 }  // namespace insole::emul

@@ -38,6 +38,7 @@ private:
 struct EmulStats {
     std::uint32_t transfers = 0;        // every transfer() call
     std::uint32_t failed_transfers = 0; // injected transfer errors
+    std::uint32_t garbage_transfers = 0; // reads answered with injected garbage
     std::uint64_t bytes = 0;            // send + recv bytes on the bus (address byte included)
     std::uint32_t resets = 0;           // H_RESET writes
     std::uint32_t samples = 0;          // sample instants run
@@ -75,6 +76,12 @@ public:
     void set_who_am_i(std::uint8_t id) { who_am_i_ = id; }
     void set_ak_wia(std::uint8_t id) { ak_wia_ = id; }
     void fail_transfers(std::uint32_t n) { fail_count_ = n; }  // the next n transfers fail
+    // MISO corrupted: every read returns pseudo-random bytes (seeded, deterministic) and the bus
+    // reports success; writes still reach the chip.
+    void set_garbage_reads(bool on, std::uint32_t seed = 0x9E3779B9u) {
+        garbage_ = on;
+        garbage_state_ = seed | 1u;
+    }
     void set_dead(bool dead) { dead_ = dead; }      // no response: reads all 0xFF, writes lost
     void set_stuck(bool stuck) { stuck_ = stuck; }  // accel/gyro/temp and mag outputs frozen
     void set_ak_nack(bool nack) { ak_nack_ = nack; }
@@ -123,6 +130,8 @@ private:
     std::uint8_t who_am_i_ = 0x71;
     std::uint8_t ak_wia_ = 0x48;
     std::uint32_t fail_count_ = 0;
+    bool garbage_ = false;
+    std::uint32_t garbage_state_ = 1;  // xorshift32
     bool dead_ = false, stuck_ = false, ak_nack_ = false, master_stalled_ = false;
 
     std::uint64_t now_ = 0;

@@ -14,6 +14,7 @@
 //   spiburst:I@T[:D]  every SPI transfer to IMU I fails from T for D (s, or "40f" frames; default
 //                     0.1 s); only with --through-emulator (injected in the emulated transport)
 //   i2cburst:I@T[:D]  IMU I's AK8963 NACKs every I2C-master transaction from T for D (same form)
+//   spigarbage:I@T[:D] every SPI read of IMU I returns random bytes, the bus reporting success
 // Every fault may end with "~T2" (not magabsent, drop, magdisturb): it lasts until T2.
 #pragma once
 
@@ -24,13 +25,13 @@
 namespace insole::world {
 
 struct ImuFault {
-    enum class Kind { Dead, Stuck, Saturated, MagAbsent, SpiBurst, I2cBurst };
+    enum class Kind { Dead, Stuck, Saturated, MagAbsent, SpiBurst, I2cBurst, SpiGarbage };
     Kind kind = Kind::Dead;
     int imu = 0;
     double from_s = 0.0;
     double until_s = std::numeric_limits<double>::infinity();
     int frames = 0;  // bursts given in frames ("40f"): until_s is set from the frame rate
-    bool bus() const { return kind == Kind::SpiBurst || kind == Kind::I2cBurst; }
+    bool bus() const { return kind == Kind::SpiBurst || kind == Kind::I2cBurst || kind == Kind::SpiGarbage; }
 };
 
 struct FaultPlan {
