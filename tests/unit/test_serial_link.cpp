@@ -186,6 +186,23 @@ TEST(SerialLink, EveryTypedRecordRoundTrips) {
     EXPECT_EQ(d.counters().records, 5u);
     EXPECT_EQ(d.counters().seq_gaps, 0u);
     EXPECT_FALSE(sl::decode(d.record().payload, d.record().size - 1, a2));
+
+    sl::LoopRecord l;  // every field distinct, so a swapped pair fails
+    std::uint32_t* lf[] = {&l.t_us, &l.frames, &l.overruns, &l.max_frame_us, &l.fusion_empty, &l.nav_dropped,
+                           &l.spi_errors, &l.who_am_i_failures, &l.mag_id_failures, &l.imu_reinits, &l.imu_frames,
+                           &l.tx_bytes, &l.tx_budget_frames, &l.rx_errors};
+    for (std::uint32_t i = 0; i < 14; ++i) *lf[i] = 0x01020304u * (i + 1);
+    one(sl::RecordType::Loop, sl::frame(sl::RecordType::Loop, 6, l, buf, sizeof(buf)));
+    ASSERT_EQ(d.record().size, sl::kLoopPayload);
+    sl::LoopRecord l2;
+    ASSERT_TRUE(sl::decode(d.record().payload, d.record().size, l2));
+    const std::uint32_t* lf2[] = {&l2.t_us, &l2.frames, &l2.overruns, &l2.max_frame_us, &l2.fusion_empty,
+                                  &l2.nav_dropped, &l2.spi_errors, &l2.who_am_i_failures, &l2.mag_id_failures,
+                                  &l2.imu_reinits, &l2.imu_frames, &l2.tx_bytes, &l2.tx_budget_frames, &l2.rx_errors};
+    for (int i = 0; i < 14; ++i) EXPECT_EQ(*lf2[i], *lf[i]) << "field " << i;
+    EXPECT_FALSE(sl::decode(d.record().payload, d.record().size - 1, l2));
+    EXPECT_EQ(d.counters().records, 6u);
+    EXPECT_EQ(d.counters().seq_gaps, 0u);
 }
 
 TEST(SerialLink, CorruptedByteIsACrcErrorAndTheNextRecordDecodes) {

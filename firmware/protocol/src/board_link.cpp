@@ -65,6 +65,7 @@ bool BoardLink::send_raw(const RawRecord& r) {
 }
 bool BoardLink::send_pose(const PoseRecord& r) { return wants_pose() && send(RecordType::Pose, r); }
 bool BoardLink::send_step(const StepRecord& r) { return wants_pose() && send(RecordType::Step, r); }
+bool BoardLink::send_loop(const LoopRecord& r) { return mode_ != StreamMode::Off && send(RecordType::Loop, r); }
 bool BoardLink::send_health(HealthRecord h) {
     if (mode_ == StreamMode::Off) return false;
     h.raw_sent = counters_.raw_queued;

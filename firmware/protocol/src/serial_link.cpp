@@ -61,6 +61,7 @@ std::size_t payload_size(std::uint8_t type) {
         case RecordType::Step: return kStepPayload;
         case RecordType::Health: return kHealthPayload;
         case RecordType::Ack: return kAckPayload;
+        case RecordType::Loop: return kLoopPayload;
         case RecordType::Command: return kCommandPayload;
     }
     return 0;
@@ -251,6 +252,26 @@ bool decode(const std::uint8_t* in, std::size_t n, AckRecord& r) {
     r.command_seq = d.u16();
     r.status = static_cast<AckStatus>(d.u8());
     r.mode = static_cast<StreamMode>(d.u8());
+    return true;
+}
+
+namespace {
+// The fields of LoopRecord in wire order (one list for both directions).
+template <typename R, typename F> void loop_fields(R& r, F&& f) {
+    f(r.t_us); f(r.frames); f(r.overruns); f(r.max_frame_us); f(r.fusion_empty); f(r.nav_dropped);
+    f(r.spi_errors); f(r.who_am_i_failures); f(r.mag_id_failures); f(r.imu_reinits); f(r.imu_frames);
+    f(r.tx_bytes); f(r.tx_budget_frames); f(r.rx_errors);
+}
+}  // namespace
+
+void encode(const LoopRecord& r, std::uint8_t* out) {
+    Writer w(out);
+    loop_fields(r, [&](std::uint32_t v) { w.u32(v); });
+}
+bool decode(const std::uint8_t* in, std::size_t n, LoopRecord& r) {
+    if (n != kLoopPayload) return false;
+    Reader d(in);
+    loop_fields(r, [&](std::uint32_t& v) { v = d.u32(); });
     return true;
 }
 

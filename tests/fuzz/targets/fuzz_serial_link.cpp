@@ -41,6 +41,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                 case sl::RecordType::Step: reencode<sl::StepRecord>(r); break;
                 case sl::RecordType::Health: reencode<sl::HealthRecord>(r); break;
                 case sl::RecordType::Ack: reencode<sl::AckRecord>(r); break;
+                case sl::RecordType::Loop: reencode<sl::LoopRecord>(r); break;
                 case sl::RecordType::Command: reencode<sl::CommandRecord>(r); break;
             }
         }

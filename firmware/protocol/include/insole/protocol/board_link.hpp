@@ -36,6 +36,7 @@ public:
     bool send_pose(const PoseRecord& r);
     bool send_step(const StepRecord& r);
     bool send_health(HealthRecord h);  // the link counters and mode are filled in here
+    bool send_loop(const LoopRecord& r);  // sent whenever the stream is on, like health
     // A lone delimiter: lets a receiver that joined mid-record resync before the next record.
     bool send_delimiter() { return push(nullptr, 0, true); }
 

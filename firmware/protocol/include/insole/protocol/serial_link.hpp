@@ -23,6 +23,7 @@ enum class RecordType : std::uint8_t {
     Step = 0x03,     // board -> host: one step event (StepRecord)
     Health = 0x04,   // board -> host: counters (HealthRecord)
     Ack = 0x05,      // board -> host: answer to a command (AckRecord)
+    Loop = 0x06,     // board -> host: the heel board's frame loop and IMU counters (LoopRecord)
     Command = 0x81,  // host -> board: stream selection (CommandRecord)
 };
 
@@ -93,6 +94,26 @@ inline constexpr std::size_t kHealthPayload = 7 * 4 + 3;  // 31
 // heel board). The host answers with an Off command and finishes.
 inline constexpr std::uint8_t kHealthEndOfStream = 1u << 0;
 
+// The heel board's frame loop (sent with every Health record by the heel image; the QEMU replay
+// image, which has no frame clock, does not send it). Totals since boot.
+struct LoopRecord {
+    std::uint32_t t_us = 0;
+    std::uint32_t frames = 0;             // frames processed
+    std::uint32_t overruns = 0;           // frame ticks missed because a frame took too long
+    std::uint32_t max_frame_us = 0;       // longest frame (DWT; 0 where there is no cycle counter)
+    std::uint32_t fusion_empty = 0;       // frames without a usable fused sample
+    std::uint32_t nav_dropped = 0;        // fused samples the navigator refused
+    std::uint32_t spi_errors = 0;         // SPI transfers that timed out
+    std::uint32_t who_am_i_failures = 0;  // sum over the IMUs: WHO_AM_I != 0x71
+    std::uint32_t mag_id_failures = 0;    // sum: AK8963 WIA != 0x48
+    std::uint32_t imu_reinits = 0;        // sum: driver re-initialisations
+    std::uint32_t imu_frames = 0;         // sum: good IMU bursts
+    std::uint32_t tx_bytes = 0;           // bytes handed to the UART
+    std::uint32_t tx_budget_frames = 0;   // frames whose byte budget ran out with bytes still queued
+    std::uint32_t rx_errors = 0;          // UART overrun / framing / noise errors
+};
+inline constexpr std::size_t kLoopPayload = 14 * 4;  // 56
+
 enum class StreamMode : std::uint8_t { Off = 0, Raw = 1, Pose = 2, Both = 3 };
 
 struct CommandRecord {
@@ -131,12 +152,14 @@ void encode(const StepRecord& r, std::uint8_t* out);
 void encode(const HealthRecord& r, std::uint8_t* out);
 void encode(const CommandRecord& r, std::uint8_t* out);
 void encode(const AckRecord& r, std::uint8_t* out);
+void encode(const LoopRecord& r, std::uint8_t* out);
 bool decode(const std::uint8_t* in, std::size_t n, RawRecord& r);
 bool decode(const std::uint8_t* in, std::size_t n, PoseRecord& r);
 bool decode(const std::uint8_t* in, std::size_t n, StepRecord& r);
 bool decode(const std::uint8_t* in, std::size_t n, HealthRecord& r);
 bool decode(const std::uint8_t* in, std::size_t n, CommandRecord& r);
 bool decode(const std::uint8_t* in, std::size_t n, AckRecord& r);
+bool decode(const std::uint8_t* in, std::size_t n, LoopRecord& r);
 
 // Frames a typed record in one call (out needs kMaxEncoded bytes).
 template <typename R> std::size_t frame(RecordType type, std::uint16_t seq, const R& r, std::uint8_t* out,
