@@ -43,7 +43,9 @@ std::uint64_t FrameTimer::now_us() const {
         const bool pending = (at(tim::TIM2 + tim::SR) & tim::SR_UIF) != 0;
         if (f != g_tim2_frames) continue;
         const std::uint64_t frames = static_cast<std::uint64_t>(f) + (pending ? 1u : 0u);
-        const std::uint32_t within = pending && cnt > period_us_ / 2u ? 0u : cnt;
+        // CNT never exceeds ARR on silicon; QEMU 7.2's timer model can read past it, which would
+        // make the time jump backwards at the next tick.
+        const std::uint32_t within = pending && cnt > period_us_ / 2u ? 0u : (cnt < period_us_ ? cnt : period_us_ - 1u);
         return frames * period_us_ + within;
     }
 }

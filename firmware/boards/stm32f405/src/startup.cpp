@@ -30,6 +30,7 @@ INSOLE_WEAK_HANDLER(PendSV_Handler)
 INSOLE_WEAK_HANDLER(SysTick_Handler)
 INSOLE_WEAK_HANDLER(SPI1_IRQHandler)
 INSOLE_WEAK_HANDLER(TIM2_IRQHandler)
+INSOLE_WEAK_HANDLER(USART1_IRQHandler)
 INSOLE_WEAK_HANDLER(CAN1_TX_IRQHandler)
 INSOLE_WEAK_HANDLER(CAN1_RX0_IRQHandler)
 INSOLE_WEAK_HANDLER(DMA2_Stream0_IRQHandler)
@@ -58,6 +59,7 @@ constexpr VectorTable make_table() {
     t.irq[19] = CAN1_TX_IRQHandler;
     t.irq[20] = CAN1_RX0_IRQHandler;
     t.irq[28] = TIM2_IRQHandler;
+    t.irq[37] = USART1_IRQHandler;
     t.irq[35] = SPI1_IRQHandler;
     t.irq[56] = DMA2_Stream0_IRQHandler;
     t.irq[59] = DMA2_Stream3_IRQHandler;

@@ -15,6 +15,15 @@ void pin_af(std::uint8_t port, std::uint8_t pin, std::uint8_t af) {
     hal::stm32f4::gpio_configure(hal::stm32f4::Pin{port, pin}, hal::stm32f4::PinMode::Alternate,
                                  hal::stm32f4::PinSpeed::VeryHigh, af);
 }
+constexpr std::uint32_t kIrqUsart1 = 37;
+constexpr std::uint32_t kNvicIser = 0xE000E100u;
+constexpr std::uint32_t CR1_RXNEIE = 1u << 5;
+
+// RX ring of USART1, written by the interrupt, read by the main loop (single producer, single
+// consumer: head only written here, tail only in get_buffered).
+constexpr std::uint32_t kRxRing = 256;
+volatile std::uint8_t g_rx_ring[kRxRing];
+volatile std::uint32_t g_rx_head = 0, g_rx_tail = 0, g_rx_overflows = 0, g_rx_irq_errors = 0;
 }  // namespace
 
 std::uint32_t apb2_hz() { return sysclk_hz() == kSysclkHz ? kSysclkHz / 2 : sysclk_hz(); }
@@ -42,6 +51,23 @@ void Usart::init(UsartPort port, std::uint32_t baud, std::uint32_t pclk_hz) {
     at(base_ + usart::CR1) = usart::CR1_UE | usart::CR1_TE | usart::CR1_RE;  // 8 data bits, no parity
 }
 
+void Usart::enable_rx_interrupt() {
+    if (base_ != usart::USART1) return;
+    at(base_ + usart::CR1) |= CR1_RXNEIE;  // RXNE or ORE raise the interrupt
+    at(kNvicIser + 4u * (kIrqUsart1 / 32u)) = 1u << (kIrqUsart1 % 32u);
+}
+
+bool Usart::get_buffered(std::uint8_t& b) {
+    const std::uint32_t tail = g_rx_tail;
+    if (tail == g_rx_head) return false;
+    b = g_rx_ring[tail % kRxRing];
+    g_rx_tail = tail + 1u;
+    return true;
+}
+
+std::uint32_t Usart::rx_ring_overflows() const { return g_rx_overflows; }
+std::uint32_t Usart::rx_errors() const { return rx_errors_ + g_rx_irq_errors; }
+
 bool Usart::tx_ready() const { return (at(base_ + usart::SR) & usart::SR_TXE) != 0; }
 
 void Usart::put(std::uint8_t b) { at(base_ + usart::DR) = b; }
@@ -61,3 +87,20 @@ bool Usart::get(std::uint8_t& b) {
 }
 
 }  // namespace board
+
+extern "C" void USART1_IRQHandler() {
+    using namespace board::reg;
+    const std::uint32_t base = usart::USART1;
+    const std::uint32_t sr = at(base + usart::SR);
+    if (sr & (usart::SR_ORE | usart::SR_FE | usart::SR_NF | usart::SR_PE)) board::g_rx_irq_errors = board::g_rx_irq_errors + 1u;
+    // The DR read after the SR read clears RXNE and ORE alike.
+    const auto b = static_cast<std::uint8_t>(at(base + usart::DR));
+    if (!(sr & usart::SR_RXNE)) return;
+    const std::uint32_t head = board::g_rx_head;
+    if (head - board::g_rx_tail >= board::kRxRing) {
+        board::g_rx_overflows = board::g_rx_overflows + 1u;
+        return;
+    }
+    board::g_rx_ring[head % board::kRxRing] = b;
+    board::g_rx_head = head + 1u;
+}

@@ -1,5 +1,8 @@
-// Polled USART driver (8N1, no flow control) for the board-to-host serial link. Register-level
-// (usart_regs.hpp); no interrupts, no DMA: the main loop moves bytes with poll_tx / poll_rx.
+// USART driver (8N1, no flow control) for the board-to-host serial link. Register-level
+// (usart_regs.hpp), no DMA. Transmit is polled (tx_ready / put) by the main loop. Receive is
+// polled (get) or, on USART1, by the RXNE interrupt into a 256-byte ring (enable_rx_interrupt /
+// get_buffered), so a host command that arrives while the main loop sleeps in WFI or runs a frame
+// is not lost in the one-byte data register (QEMU 7.2 models RXNEIE, not TXEIE).
 // Under QEMU (netduinoplus2) USART1 is the first -serial; QEMU ignores the baud rate and TX
 // is always ready.
 #pragma once
@@ -19,7 +22,11 @@ public:
     void put(std::uint8_t b);  // only when tx_ready()
     // True and one byte when one arrived. Overrun / framing / noise errors are counted.
     bool get(std::uint8_t& b);
-    std::uint32_t rx_errors() const { return rx_errors_; }
+    // USART1 only: RXNE (and overrun) interrupt on, bytes kept in a ring for get_buffered().
+    void enable_rx_interrupt();
+    bool get_buffered(std::uint8_t& b);
+    std::uint32_t rx_ring_overflows() const;  // bytes lost because the ring was full
+    std::uint32_t rx_errors() const;  // polled errors + those seen by the interrupt
     std::uint32_t actual_baud() const { return actual_baud_; }
 
 private:
