@@ -29,6 +29,13 @@ if(CMAKE_CROSSCOMPILING)
       insole_mpu9250 insole_hal_stm32f4 insole_hal insole_protocol insole_warnings)
   insole_firmware_image(insole_fw_heel)
 
+  # The same heel image for QEMU netduinoplus2 (no CCM there: stack in SRAM), to test its main
+  # loop and serial stream without a board (tests/qemu/run_heel_stream.py).
+  add_executable(insole_fw_heel_qemu src/main_board.cpp)
+  target_link_libraries(insole_fw_heel_qemu PRIVATE insole_app_common insole_board_stm32f405 insole_board_ld_qemu
+      insole_mpu9250 insole_hal_stm32f4 insole_hal insole_protocol insole_warnings)
+  insole_firmware_image(insole_fw_heel_qemu)
+
   add_executable(insole_fw_qemu_replay src/main_qemu_replay.cpp)
   target_link_libraries(insole_fw_qemu_replay PRIVATE insole_app_common insole_board_stm32f405 insole_board_ld_qemu
       insole_board_semihosting insole_protocol insole_hal insole_warnings)

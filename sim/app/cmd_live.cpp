@@ -164,83 +164,32 @@ private:
                   outputs_ = 0;
 };
 
-// The board's own pose / step / health records -> the LCM messages `insole replay --lcm` sends.
+// The board's own pose / step / health records, republished (conversion: BoardMessages).
 class PoseForwarder {
 public:
     explicit PoseForwarder(LcmPublisher& pub) : pub_(pub) {}
     void on_record(const sl::DecodedRecord& r, SerialHost& host) {
-        if (r.type == static_cast<std::uint8_t>(sl::RecordType::Pose)) {
-            sl::PoseRecord p;
-            if (!sl::decode(r.payload, r.size, p)) return;
-            nav::NavOutput<double> o;
-            o.t_us = unwrap(p.t_us);
-            for (int i = 0; i < 3; ++i) {
-                o.pos[i] = p.pos[i];
-                o.vel[i] = p.vel[i];
-                o.euler[i] = p.euler[i];
-            }
-            o.q = Eigen::AngleAxisd(o.euler[2], Eigen::Vector3d::UnitZ()) *
-                  Eigen::AngleAxisd(o.euler[1], Eigen::Vector3d::UnitY()) *
-                  Eigen::AngleAxisd(o.euler[0], Eigen::Vector3d::UnitX());
-            if (have_pos_) distance_ += std::hypot(o.pos[0] - last_pos_[0], o.pos[1] - last_pos_[1]);
-            last_pos_ = o.pos;
-            have_pos_ = true;
-            o.distance = distance_;
-            o.stance = p.flags & sl::kPoseStance;
-            o.qsf = p.flags & sl::kPoseQsf;
-            o.mode = (p.flags & sl::kPoseNavigating) ? nav::NavMode::Navigating : nav::NavMode::Aligning;
-            o.step_count = p.steps;
-            last_ = o;
-            pub_.publish_pose(to_pose_msg(o));
-            ++poses_;
-        } else if (r.type == static_cast<std::uint8_t>(sl::RecordType::Step)) {
-            sl::StepRecord st;
-            if (!sl::decode(r.payload, r.size, st)) return;
-            nav::StepEvent<double> e;
-            e.t_us = unwrap(st.t_us);
-            e.index = st.index;
-            for (int i = 0; i < 3; ++i) e.dp[i] = st.dp[i];
-            e.dyaw = st.dyaw;
-            pub_.publish_step(to_step_msg(e));
-        } else if (r.type == static_cast<std::uint8_t>(sl::RecordType::Health)) {
-            sl::HealthRecord h;
-            if (!sl::decode(r.payload, r.size, h)) return;
-            nav::HealthCounters c;
-            c.zupt_updates = h.nav_zupts;
-            c.nonfinite_inputs_dropped = h.nav_dropped;
-            pub_.publish_health(to_health_msg(unwrap(h.t_us), c, last_.mode, h.imu_alive, 0));
+        const BoardMessage m = msgs_.convert(r, host);
+        switch (m.kind) {
+            case BoardMessage::Kind::Pose: pub_.publish_pose(m.pose); break;
+            case BoardMessage::Kind::Step: pub_.publish_step(m.step); break;
+            case BoardMessage::Kind::Health: pub_.publish_health(m.health); break;
+            case BoardMessage::Kind::None: break;
         }
-        (void)host;
     }
     void summary(double wall_s, const SerialHost& host) const {
+        const nav::NavOutput<double>& last = msgs_.last_pose();
         std::fprintf(stderr,
                      "insole live: %.1f s: forwarded %llu board poses from %s; %s; published %s; steps %u, final "
                      "position N %.3f E %.3f D %.3f m\n",
-                     wall_s, static_cast<unsigned long long>(poses_), "the serial link", host.counters_text().c_str(),
-                     pub_.summary().c_str(), last_.step_count, last_.pos[0], last_.pos[1], last_.pos[2]);
+                     wall_s, static_cast<unsigned long long>(msgs_.poses()), "the serial link",
+                     host.counters_text().c_str(), pub_.summary().c_str(), last.step_count, last.pos[0], last.pos[1],
+                     last.pos[2]);
     }
 
 private:
-    // Pose times are the board clock's low 32 bits; counted from the first record here.
-    std::int64_t unwrap(std::uint32_t t) {
-        if (!have_t_) {
-            have_t_ = true;
-            t0_ = t;
-        } else if (t < last_t_ && last_t_ - t > 0x80000000u) {
-            hi_ += std::int64_t{1} << 32;
-        }
-        last_t_ = t;
-        return hi_ + t - t0_;
-    }
-
     LcmPublisher& pub_;
-    nav::NavOutput<double> last_{};
-    nav::Vec3<double> last_pos_ = nav::Vec3<double>::Zero();
-    bool have_pos_ = false, have_t_ = false;
-    double distance_ = 0.0;
-    std::uint32_t last_t_ = 0;
-    std::int64_t t0_ = 0, hi_ = 0;
-    std::uint64_t poses_ = 0;
+    BoardMessages msgs_;
 };
 
 int run_live_serial(const cli::ParsedArgs& args, Live& live, double duration) {

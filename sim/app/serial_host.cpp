@@ -1,6 +1,7 @@
 #include "serial_host.hpp"
 
 #include "cli.hpp"
+#include "lcm_publisher.hpp"
 
 #include "insole/nav/config.hpp"
 #include "insole/recording/recording.hpp"
@@ -8,7 +9,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <Eigen/Geometry>
+
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <cstdio>
 #include <thread>
@@ -143,6 +147,11 @@ void SerialHost::on_record(const sl::DecodedRecord& r, const Handler& h) {
             }
             break;
         }
+        case sl::RecordType::Loop: {
+            ++counts_.loop;
+            if (sl::decode(r.payload, r.size, counts_.last_loop)) counts_.have_loop = true;
+            break;
+        }
         case sl::RecordType::Command: break;  // our own echo on a loopback: ignore
     }
     h(r);
@@ -159,19 +168,27 @@ void SerialHost::stop_stream(int timeout_ms) {
     }
 }
 
+std::int64_t SerialHost::board_time_us(std::uint32_t t) {
+    if (!have_t_) {
+        have_t_ = true;
+        t0_ = t;
+    } else if (t < last_t32_ && last_t32_ - t > 0x80000000u) {
+        t_hi_ += std::int64_t{1} << 32;
+    }
+    last_t32_ = t;
+    return t_hi_ + t - t0_;
+}
+
 insole::raw_frame_t SerialHost::to_raw_frame(const sl::RawRecord& r) {
     if (!have_first_) {
         have_first_ = true;
-        t0_ = r.t_us;
         f0_ = r.frame;
-    } else {
-        if (r.t_us < last_t32_ && last_t32_ - r.t_us > 0x80000000u) t_hi_ += std::int64_t{1} << 32;
-        if (r.frame < last_f32_ && last_f32_ - r.frame > 0x80000000u) f_hi_ += std::int64_t{1} << 32;
+    } else if (r.frame < last_f32_ && last_f32_ - r.frame > 0x80000000u) {
+        f_hi_ += std::int64_t{1} << 32;
     }
-    last_t32_ = r.t_us;
     last_f32_ = r.frame;
     insole::raw_frame_t m{};
-    m.t_us = t_hi_ + r.t_us - t0_;
+    m.t_us = board_time_us(r.t_us);
     m.frame = f_hi_ + r.frame - f0_;
     for (int i = 0; i < sl::kImus; ++i) {
         const sl::RawImu& s = r.imu[i];
@@ -197,6 +214,69 @@ std::string SerialHost::counters_text() const {
                   static_cast<unsigned long long>(c.bad_length), static_cast<unsigned long long>(c.unknown_type),
                   static_cast<unsigned long long>(c.oversize), static_cast<unsigned long long>(c.seq_gaps),
                   counts_.last_health.link_dropped);
+    return b;
+}
+
+BoardMessage BoardMessages::convert(const sl::DecodedRecord& r, SerialHost& host) {
+    BoardMessage out;
+    if (r.type == static_cast<std::uint8_t>(sl::RecordType::Pose)) {
+        sl::PoseRecord p;
+        if (!sl::decode(r.payload, r.size, p)) return out;
+        nav::NavOutput<double> o;
+        o.t_us = host.board_time_us(p.t_us);
+        for (int i = 0; i < 3; ++i) {
+            o.pos[i] = p.pos[i];
+            o.vel[i] = p.vel[i];
+            o.euler[i] = p.euler[i];
+        }
+        o.q = Eigen::AngleAxisd(o.euler[2], Eigen::Vector3d::UnitZ()) *
+              Eigen::AngleAxisd(o.euler[1], Eigen::Vector3d::UnitY()) *
+              Eigen::AngleAxisd(o.euler[0], Eigen::Vector3d::UnitX());
+        if (have_pos_) distance_ += std::hypot(o.pos[0] - last_pos_[0], o.pos[1] - last_pos_[1]);
+        last_pos_ = o.pos;
+        have_pos_ = true;
+        o.distance = distance_;
+        o.stance = p.flags & sl::kPoseStance;
+        o.qsf = p.flags & sl::kPoseQsf;
+        o.mode = (p.flags & sl::kPoseNavigating) ? nav::NavMode::Navigating : nav::NavMode::Aligning;
+        o.step_count = p.steps;
+        last_ = o;
+        ++poses_;
+        out.kind = BoardMessage::Kind::Pose;
+        out.pose = to_pose_msg(o);
+    } else if (r.type == static_cast<std::uint8_t>(sl::RecordType::Step)) {
+        sl::StepRecord st;
+        if (!sl::decode(r.payload, r.size, st)) return out;
+        nav::StepEvent<double> e;
+        e.t_us = host.board_time_us(st.t_us);
+        e.index = st.index;
+        for (int i = 0; i < 3; ++i) e.dp[i] = st.dp[i];
+        e.dyaw = st.dyaw;
+        out.kind = BoardMessage::Kind::Step;
+        out.step = to_step_msg(e);
+    } else if (r.type == static_cast<std::uint8_t>(sl::RecordType::Health)) {
+        sl::HealthRecord h;
+        if (!sl::decode(r.payload, r.size, h)) return out;
+        nav::HealthCounters c;
+        c.zupt_updates = h.nav_zupts;
+        c.nonfinite_inputs_dropped = h.nav_dropped;
+        out.kind = BoardMessage::Kind::Health;
+        out.health = to_health_msg(host.board_time_us(h.t_us), c, last_.mode, h.imu_alive, 0);
+    }
+    return out;
+}
+
+std::string board_loop_text(const SerialCounts& c) {
+    char b[512];
+    const sl::LoopRecord& l = c.last_loop;
+    if (!c.have_loop) return "no board loop records";
+    std::snprintf(b, sizeof(b),
+                  "board loop (%llu records): frames %u, overruns %u, max frame %u us, fusion empty %u, WHO_AM_I "
+                  "failures %u, mag id failures %u, IMU re-inits %u, IMU bursts %u, SPI errors %u, tx bytes %u, "
+                  "tx budget exhausted %u, rx errors %u",
+                  static_cast<unsigned long long>(c.loop), l.frames, l.overruns, l.max_frame_us, l.fusion_empty,
+                  l.who_am_i_failures, l.mag_id_failures, l.imu_reinits, l.imu_frames, l.spi_errors, l.tx_bytes,
+                  l.tx_budget_frames, l.rx_errors);
     return b;
 }
 

@@ -7,8 +7,13 @@
 #include "hal/linux/serial_port.hpp"
 #include "insole/protocol/serial_link.hpp"
 
+#include "insole/nav/types.hpp"
+
+#include <insole/health_t.hpp>
+#include <insole/pose_t.hpp>
 #include <insole/raw_frame_t.hpp>
 #include <insole/recording_info_t.hpp>
+#include <insole/step_t.hpp>
 
 #include <csignal>
 #include <cstdint>
@@ -30,12 +35,14 @@ struct SerialOptions {
 
 // Counts of the host side (the decoder's are in decoder().counters()).
 struct SerialCounts {
-    std::uint64_t raw = 0, pose = 0, step = 0, health = 0, acks = 0, naks = 0, commands_sent = 0;
+    std::uint64_t raw = 0, pose = 0, step = 0, health = 0, loop = 0, acks = 0, naks = 0, commands_sent = 0;
     std::uint64_t reconnects = 0, link_losses = 0, partial_at_loss = 0;  // records cut by a link loss
     bool nak_seen = false;          // --check-nak: the board NAKed the broken command
     bool end_of_stream = false;     // the board said its source ended
     sl::HealthRecord last_health{};  // the board's own counters
     bool have_health = false;
+    sl::LoopRecord last_loop{};       // the heel board's frame loop counters
+    bool have_loop = false;
 };
 
 class SerialHost {
@@ -59,6 +66,9 @@ public:
 
     // Raw record -> LCM raw frame.
     insole::raw_frame_t to_raw_frame(const sl::RawRecord& r);
+    // A board time (low 32 bits of its µs clock) unwrapped, on the raw frames' time base (µs from
+    // the first timed record captured, normally the first raw frame).
+    std::int64_t board_time_us(std::uint32_t t);
 
     const SerialCounts& counts() const { return counts_; }
     const sl::DecoderCounters& decoder() const { return dec_.counters(); }
@@ -81,10 +91,39 @@ private:
     bool acked_ = false, nak_probe_pending_ = false;
     double last_cmd_s_ = -1e9;
     // Unwrapping of the 32-bit board clock and frame counter.
+    bool have_t_ = false;
     bool have_first_ = false;
     std::uint32_t last_t32_ = 0, last_f32_ = 0;
     std::int64_t t_hi_ = 0, f_hi_ = 0, t0_ = 0, f0_ = 0;
 };
+
+// The board's own pose / step / health records -> the LCM messages `insole replay --lcm` sends
+// (no covariance: the link does not carry it). Used by `insole live --forward-pose` to publish
+// them and by `insole record` to store them on INSOLE_POSE / INSOLE_STEP / INSOLE_HEALTH.
+struct BoardMessage {
+    enum class Kind { None, Pose, Step, Health };
+    Kind kind = Kind::None;
+    insole::pose_t pose{};
+    insole::step_t step{};
+    insole::health_t health{};
+};
+class BoardMessages {
+public:
+    // Kind::None for other record types and records that do not decode.
+    BoardMessage convert(const sl::DecodedRecord& r, SerialHost& host);
+    const nav::NavOutput<double>& last_pose() const { return last_; }
+    std::uint64_t poses() const { return poses_; }
+
+private:
+    nav::NavOutput<double> last_{};
+    nav::Vec3<double> last_pos_ = nav::Vec3<double>::Zero();
+    bool have_pos_ = false;
+    double distance_ = 0.0;
+    std::uint64_t poses_ = 0;
+};
+
+// The heel board's last loop counters, for the progress and summary lines.
+std::string board_loop_text(const SerialCounts& c);
 
 // INSOLE_INFO of a recording captured from a board: the board description (decode constants,
 // as `insole sim` writes it), the navigator's default noise block, and where it came from.

@@ -8,7 +8,12 @@ the board must NAK the deliberately broken first command, then stream raw frames
 The captured recording must replay to the same trajectory as the source recording (row for row;
 the largest difference is printed and must be 0 within 1e-9 m), and the board must report no drop.
 
-  run_serial_stream.py --insole BIN --tool insole_link_tool [--build-dir DIR] [--work DIR] [--seconds 12]
+The board's own pose, steps and health go into the same recording (INSOLE_POSE / INSOLE_STEP /
+INSOLE_HEALTH): their counts must match what the link carried, the last stored pose must be the
+board's last pose, and `insole replay` must read the recording and report the extra channels.
+
+  run_serial_stream.py --insole BIN --tool insole_link_tool [--lcmtypes DIR] [--build-dir DIR] [--work DIR]
+                       [--seconds 12]
 """
 import argparse
 import os
@@ -34,11 +39,13 @@ def read_csv(path):
     return lines[0], [list(map(float, l.split(','))) for l in lines[1:]]
 
 
-def start_qemu(a, elf, work):
-    """QEMU with the streaming image; returns once it has named its pty."""
-    qemu = subprocess.Popen([a.qemu, '-M', 'netduinoplus2', '-nographic', '-monitor', 'none', '-serial', 'pty',
-                             '-icount', 'shift=0', '-semihosting-config',
-                             'enable=on,target=native,arg=fw,arg=raw.bin', '-kernel', elf],
+def start_qemu(a, elf, work, semihost=True, icount='shift=0'):
+    """QEMU with the image (semihosted input raw.bin unless semihost is False); returns once it
+    has named its pty."""
+    args = [a.qemu, '-M', 'netduinoplus2', '-nographic', '-monitor', 'none', '-serial', 'pty', '-icount', icount]
+    if semihost:
+        args += ['-semihosting-config', 'enable=on,target=native,arg=fw,arg=raw.bin']
+    qemu = subprocess.Popen(args + ['-kernel', elf],
                             cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     log, pty = [], []
     got_pty = threading.Event()
@@ -65,7 +72,9 @@ def main():
     ap.add_argument('--work', default=None)
     ap.add_argument('--seconds', type=float, default=12.0)
     ap.add_argument('--qemu', default='qemu-system-arm')
+    ap.add_argument('--lcmtypes', default=None, help='generated Python LCM types (default: next to --insole)')
     a = ap.parse_args()
+    a.lcmtypes = a.lcmtypes or os.path.join(os.path.dirname(os.path.abspath(a.insole)), '..', 'lcmtypes', 'python')
     work = a.work or tempfile.mkdtemp()
     os.makedirs(work, exist_ok=True)
 
@@ -134,6 +143,33 @@ def main():
     if dmax > 1e-9 or dt > 1e-9:
         fail('the captured recording does not replay to the source trajectory')
 
+    # The board's records stored beside the raw frames, and skipped (reported) by the replay.
+    from lcm_log import read_events
+    ev, stamps = read_events(cap, a.lcmtypes)
+    n = {ch: len(ev.get(ch, [])) for ch in ['INSOLE_RAW', 'INSOLE_POSE', 'INSOLE_STEP', 'INSOLE_HEALTH']}
+    link = {ch: int(re.search(name + r' (\d+)', summary).group(1))
+            for ch, name in [('INSOLE_POSE', 'pose'), ('INSOLE_STEP', 'step'), ('INSOLE_HEALTH', 'health')]}
+    print('run_serial_stream: stored %s; on the link %s' % (n, link))
+    for ch, want in link.items():
+        if n[ch] != want or want == 0:
+            fail('%s: %d events stored, %d records on the link' % (ch, n[ch], want))
+    if n['INSOLE_POSE'] < len(got) // 8 - 2:
+        fail('%d poses stored for %d raw frames (50 Hz expected)' % (n['INSOLE_POSE'], len(got)))
+    if any(b < a_ for a_, b in zip(stamps, stamps[1:])):
+        fail('event timestamps go backwards in the recording')
+    stored_last = ev['INSOLE_POSE'][-1][1]
+    m = re.search(r'last board pose N (\S+) E (\S+) D (\S+) m', rec.stderr)
+    board_last = [float(x) for x in m.groups()]
+    dlast = max(abs(x - y) for x, y in zip(stored_last.position, board_last))
+    if dlast > 1e-6:
+        fail('the last stored pose %s is not the board\'s last pose %s' % (list(stored_last.position), board_last))
+    raw_t = [m_.t_us for _, m_ in ev['INSOLE_RAW']]
+    if not (raw_t[0] <= ev['INSOLE_POSE'][0][1].t_us and stored_last.t_us <= raw_t[-1]):
+        fail('the poses are not on the raw frames\' time base')
+    notes = re.findall(r"skipped (\d+) events on unknown channel '(\w+)'", rp.stderr)
+    if dict((c, int(k)) for k, c in notes) != {ch: k for ch, k in n.items() if ch != 'INSOLE_RAW' and k}:
+        fail('insole replay did not report the stored board channels: ' + rp.stderr)
+
     # 2. The board's own pose, forwarded by `insole live --serial --forward-pose` (in-process LCM bus:
     # the summary's final position is the last pose forwarded; the board sends pose at 50 Hz).
     qemu, log, pty, got_pty = start_qemu(a, elf, work)
@@ -150,6 +186,12 @@ def main():
           '%.4f m from the host replay\'s last row' % (m.group(1), dpose))
     if int(m.group(1)) < len(got) // 8 - 2 or dpose > 0.01:
         fail('forwarded pose count or final position off')
+    # The same emulated board, the same input: the pose stored by `insole record` is the pose forwarded.
+    dfwd = max(abs(x - y) for x, y in zip(board_pos, stored_last.position))
+    print('run_serial_stream: last stored pose vs last forwarded pose: %.4f m' % dfwd)
+    if int(m.group(1)) != n['INSOLE_POSE'] or dfwd > 0.0006:
+        fail('the recording stored %d poses ending at %s, live forwarded %s ending at %s'
+             % (n['INSOLE_POSE'], list(stored_last.position), m.group(1), board_pos))
     print('run_serial_stream: PASS')
 
 

@@ -121,7 +121,7 @@ int main() {
         fail("no stream command from the host within 60 s", 5);
     g_link.send_delimiter();
 
-    std::uint32_t left = h.record_count, frames = 0, fused = 0, outputs = 0;
+    std::uint32_t left = h.record_count, frames = 0, fused = 0, outputs = 0, last_t_us = 0;
     std::uint8_t alive = 0;
     while (left > 0) {
         const std::size_t n = left < kChunk ? left : kChunk;
@@ -130,6 +130,7 @@ int main() {
             sl::RawRecord r;
             sl::decode(g_in + i * sl::kRawPayload, sl::kRawPayload, r);
             alive = r.alive;
+            last_t_us = r.t_us;
             g_link.send_raw(r);
             // The file holds the low 32 bits; a replay shorter than 71 minutes never wraps.
             const insole::nav::RawArrayFrame f = insole::app::to_nav_frame(r, r.t_us, r.frame);
@@ -157,6 +158,7 @@ int main() {
     sh::close(in);
 
     sl::HealthRecord hr;
+    hr.t_us = last_t_us;  // on the stream's time base, like every other record
     hr.nav_zupts = nav->health().zupt_updates;
     hr.nav_dropped = nav->health().nonfinite_inputs_dropped + nav->health().time_reversals;
     hr.imu_alive = alive;

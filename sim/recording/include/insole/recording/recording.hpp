@@ -114,6 +114,11 @@ public:
 
     void write(const insole::imu_sample_t& sample);
     void write(const insole::raw_frame_t& frame);  // INSOLE_RAW, timestamp t_us
+    // Any other LCM message, already encoded (e.g. the board's pose on INSOLE_POSE); readers
+    // skip channels they do not know and report them.
+    void write_event(const std::string& channel, std::int64_t timestamp_us, const std::uint8_t* data, std::size_t n) {
+        log_.write(channel, timestamp_us, data, n);
+    }
     void close() { log_.close(); }
     void flush() { log_.flush(); }  // the file is a valid recording up to the last write
 
