@@ -172,7 +172,7 @@ int run_record(const Args& argv) {
                              host.counters_text().c_str(), host.acked() ? "" : ", stream command not acknowledged yet");
             }
         }
-        host.stop_stream(1000);
+        host.stop_stream(1000, on_record);  // what the board sent until it stopped is kept too
     }
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);

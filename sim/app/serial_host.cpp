@@ -157,14 +157,15 @@ void SerialHost::on_record(const sl::DecodedRecord& r, const Handler& h) {
     h(r);
 }
 
-void SerialHost::stop_stream(int timeout_ms) {
+void SerialHost::stop_stream(int timeout_ms, const Handler& on_record) {
     if (!port_.is_open()) return;
     pending_mode_ = sl::StreamMode::Off;
     acked_ = false;
     last_cmd_s_ = -1e9;
+    const Handler h = on_record ? on_record : Handler([](const sl::DecodedRecord&) {});
     const double t0 = now_s();
     while (!acked_ && now_s() - t0 < timeout_ms * 1e-3) {
-        if (!poll(50, [](const sl::DecodedRecord&) {})) return;
+        if (!poll(50, h)) return;
     }
 }
 

@@ -61,8 +61,9 @@ public:
     // caller flushes what it has and calls connect() again.
     bool poll(int timeout_ms, const Handler& on_record);
 
-    // Asks the board to stop streaming (Off), waiting up to timeout_ms for the ack.
-    void stop_stream(int timeout_ms);
+    // Asks the board to stop streaming (Off), waiting up to timeout_ms for the ack; records that
+    // still arrive meanwhile go to on_record when given.
+    void stop_stream(int timeout_ms, const Handler& on_record = nullptr);
 
     // Raw record -> LCM raw frame.
     insole::raw_frame_t to_raw_frame(const sl::RawRecord& r);

@@ -11,6 +11,8 @@ and over, while the 400 Hz frame loop goes on. `insole record --serial PTY --str
     alive, and a loop record beside each one;
   - the loop counters: frames advance, WHO_AM_I failures and re-inits grow with them (the driver
     keeps trying), no good IMU burst, no fused sample (fusion empty = frames);
+  - the UART drain is bounded: at most 230 bytes per frame, and the budget ran out in the frames
+    that carry health (QEMU's USART is always ready, so nothing else would stop a blocking drain);
   - raw frames (all IMUs dead, zero registers) arrive, one per board frame, the frame counter gapless
     apart from the records the board counted as dropped; no link error.
 
@@ -103,7 +105,7 @@ def main():
              gaps, rx_err, frames / wall))
 
     # Health every 400 frames of the 400 Hz frame clock: 1.000 s apart on the board clock.
-    if len(health) < 2 or abs(loops - len(health)) > 1:
+    if len(health) < 2 or loops != len(health):
         fail('%d health records, %d loop records: expected at least 2, one loop record per health record'
              % (len(health), loops))
     dts = [(b.t_us - a_.t_us) * 1e-6 for a_, b in zip(health, health[1:])]
@@ -117,6 +119,10 @@ def main():
     if whoami < frames // 100 or reinits < frames // 100 or bursts != 0 or fusion_empty != frames:
         fail('IMU counters: WHO_AM_I failures %d, re-inits %d, bursts %d, fusion empty %d at frame %d'
              % (whoami, reinits, bursts, fusion_empty, frames))
+    # The drain is bounded per frame: QEMU's USART is always ready, so only the budget stops it; the
+    # health seconds (raw 192 + health 38 + loop 63 bytes > 230) must have hit it.
+    if budget < 1 or tx_bytes > 230 * frames:
+        fail('byte budget: exhausted in %d frames, %d bytes in %d frames' % (budget, tx_bytes, frames))
     if overruns > frames // 10:
         fail('%d overruns in %d frames: the frame loop is blocking' % (overruns, frames))
     # One raw frame per board frame from the ack on, gaps only where the board counted a drop.
