@@ -18,6 +18,7 @@ board's last pose, and `insole replay` must read the recording and report the ex
 import argparse
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -166,6 +167,14 @@ def main():
     raw_t = [m_.t_us for _, m_ in ev['INSOLE_RAW']]
     if not (raw_t[0] <= ev['INSOLE_POSE'][0][1].t_us and stored_last.t_us <= raw_t[-1]):
         fail('the poses are not on the raw frames\' time base')
+    player = shutil.which('lcm-logplayer')
+    if player:  # stock LCM replays the stored channels (-v prints one line per event)
+        lp = subprocess.run([player, '-v', '-s', '100', '-l', 'memq://', cap], capture_output=True, text=True,
+                            timeout=60)
+        played = {ch: len(re.findall(r'\b%s\b' % ch, lp.stdout + lp.stderr)) for ch in n}
+        print('run_serial_stream: lcm-logplayer played %s' % played)
+        if played != n:
+            fail('lcm-logplayer played %s, the recording holds %s' % (played, n))
     notes = re.findall(r"skipped (\d+) events on unknown channel '(\w+)'", rp.stderr)
     if dict((c, int(k)) for k, c in notes) != {ch: k for ch, k in n.items() if ch != 'INSOLE_RAW' and k}:
         fail('insole replay did not report the stored board channels: ' + rp.stderr)
