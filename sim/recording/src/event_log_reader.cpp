@@ -29,6 +29,9 @@ EventLogReader::EventLogReader(const std::uint8_t* bytes, std::size_t size, cons
 bool EventLogReader::read(void* to, std::size_t n) {
     if (mem_ == nullptr) return static_cast<bool>(in_.read(static_cast<char*>(to), static_cast<std::streamsize>(n)));
     // Callers never ask beyond size_ (every length is checked against the bytes left first).
+    // An empty event payload comes with `to` == data() of an empty vector, which may be null:
+    // memcpy with a null pointer is undefined even for 0 bytes.
+    if (n == 0) return true;
     std::memcpy(to, mem_ + pos_, n);
     pos_ += n;
     return true;
