@@ -187,7 +187,11 @@ void apply_config_file(const std::string& path, nav::NavConfig& cfg) {
     if (!in) throw ConfigError(path + ": cannot open for reading");
     std::ostringstream text;
     text << in.rdbuf();
-    apply_json(parse(text.str(), path), path, cfg);
+    apply_config_text(text.str(), path, cfg);
+}
+
+void apply_config_text(const std::string& text, const std::string& source, nav::NavConfig& cfg) {
+    apply_json(parse(text, source), source, cfg);
 }
 
 void apply_recording_noise(const std::string& info_json, const std::string& source, nav::NavConfig& cfg) {

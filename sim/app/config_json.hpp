@@ -26,6 +26,8 @@ void apply_json(const nlohmann::json& j, const std::string& source, nav::NavConf
 
 // Read a params.json file and overlay it.
 void apply_config_file(const std::string& path, nav::NavConfig& cfg);
+// The same on the file's text already in memory (fuzzing); `source` names it in messages.
+void apply_config_text(const std::string& text, const std::string& source, nav::NavConfig& cfg);
 
 // Overlay the "noise" object of a recording's info json (other keys are the importer's report
 // and are ignored). An empty string means no override.

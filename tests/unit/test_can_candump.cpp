@@ -129,3 +129,19 @@ TEST(Candump, OpenErrorsThrow) {
     EXPECT_THROW(CandumpReader("/nonexistent/dir/x.log"), insole::protocol::CandumpError);
     EXPECT_THROW(CandumpWriter("/nonexistent/dir/x.log"), insole::protocol::CandumpError);
 }
+
+TEST(Candump, ReaderFromTextCountsLikeAFile) {
+    // The in-memory reader (fuzzing) runs the same line loop: numbering, blank lines, issues.
+    CandumpReader r = CandumpReader::from_text(
+        "(1700000000.000000) can0 190#0001\n\n123#zz\n(1700000000.010000) can0 7FF#\n");
+    CandumpRecord rec;
+    std::size_t n = 0;
+    while (r.next(rec)) ++n;
+    EXPECT_EQ(n, 2u);
+    EXPECT_EQ(r.records(), 2u);
+    EXPECT_EQ(r.lines(), 4u);
+    EXPECT_EQ(rec.line, 4u);
+    EXPECT_EQ(r.malformed(), 1u);
+    ASSERT_EQ(r.issues().size(), 1u);
+    EXPECT_EQ(r.issues()[0].line, 3u);
+}

@@ -143,6 +143,10 @@ Board load_board(const std::string& name_or_path) {
     return parse_board(detail::read_json_file(path), path);
 }
 
+Board parse_board_text(const std::string& json_text, const std::string& source) {
+    return parse_board(detail::parse_json_text(json_text, source), source);
+}
+
 nlohmann::json board_info_json(const Board& b) {
     nlohmann::json imus = nlohmann::json::array();
     for (const auto& imu : b.imus)

@@ -126,5 +126,7 @@ private:
 
 // Parses a JSON file; throws WorldError naming the file and line on a syntax error.
 nlohmann::json read_json_file(const std::string& path);
+// The same on text already in memory; `source` names it in the message.
+nlohmann::json parse_json_text(const std::string& text, const std::string& source);
 
 }  // namespace insole::world::detail

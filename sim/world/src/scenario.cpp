@@ -149,10 +149,14 @@ nlohmann::json read_json_file(const std::string& path) {
     if (!in) throw WorldError(path + ": cannot open");
     std::stringstream ss;
     ss << in.rdbuf();
+    return parse_json_text(ss.str(), path);
+}
+
+nlohmann::json parse_json_text(const std::string& text, const std::string& source) {
     try {
-        return nlohmann::json::parse(ss.str());
+        return nlohmann::json::parse(text);
     } catch (const nlohmann::json::exception& e) {  // also out_of_range: a number like 1e999
-        throw WorldError(path + ": not valid JSON: " + e.what());
+        throw WorldError(source + ": not valid JSON: " + e.what());
     }
 }
 }  // namespace detail
@@ -169,13 +173,7 @@ Scenario load_scenario(const std::string& name_or_path) {
 }
 
 Scenario parse_scenario(const std::string& json_text, const std::string& source) {
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(json_text);
-    } catch (const nlohmann::json::exception& e) {  // also out_of_range: a number like 1e999
-        throw WorldError(source + ": not valid JSON: " + e.what());
-    }
-    return parse(j, source);
+    return parse(detail::parse_json_text(json_text, source), source);
 }
 
 double walk_length_m(const Scenario& s) {

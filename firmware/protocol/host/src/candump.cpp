@@ -1,6 +1,7 @@
 #include "insole/protocol/candump.hpp"
 
 #include <cstdio>
+#include <sstream>
 
 namespace insole::protocol {
 namespace {
@@ -146,13 +147,18 @@ CandumpWriter::~CandumpWriter() {
     if (out_.is_open()) out_.close();
 }
 
-CandumpReader::CandumpReader(const std::string& path) : in_(path, std::ios::binary) {
-    if (!in_) throw CandumpError("cannot open candump log '" + path + "'");
+CandumpReader::CandumpReader(const std::string& path)
+    : in_(std::make_unique<std::ifstream>(path, std::ios::binary)) {
+    if (!*in_) throw CandumpError("cannot open candump log '" + path + "'");
+}
+
+CandumpReader CandumpReader::from_text(std::string text) {
+    return CandumpReader(std::make_unique<std::istringstream>(std::move(text)));
 }
 
 bool CandumpReader::next(CandumpRecord& rec) {
     std::string line, error;
-    while (std::getline(in_, line)) {
+    while (std::getline(*in_, line)) {
         ++line_;
         if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank lines are harmless
         if (!parse_candump_line(line, rec, error)) {

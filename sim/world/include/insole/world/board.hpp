@@ -55,6 +55,8 @@ double gyro_lsb_per_dps(int range_dps);     // 2000 -> 16.4
 
 // NAME (sim/boards/NAME.json) or a path; throws WorldError naming file, key and problem.
 Board load_board(const std::string& name_or_path);
+// The same on a board file's text already in memory (fuzzing); `source` stands for the path.
+Board parse_board_text(const std::string& json_text, const std::string& source);
 
 // The decode part for INSOLE_INFO: {"format","name","accel_range_g","gyro_range_dps",
 // "imus":[{"position_m","mounting_bs","asa"}...]}.

@@ -8,9 +8,11 @@
 
 #include <cstdint>
 #include <fstream>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace insole::protocol {
@@ -61,6 +63,8 @@ class CandumpReader {
 public:
     static constexpr std::size_t kMaxIssues = 100;
     explicit CandumpReader(const std::string& path);  // throws CandumpError when unreadable
+    // The same on a log already in memory (tests, fuzzing); the text is copied.
+    static CandumpReader from_text(std::string text);
     bool next(CandumpRecord& rec);
 
     std::size_t lines() const { return line_; }
@@ -70,7 +74,8 @@ public:
     const std::vector<CandumpIssue>& issues() const { return issues_; }
 
 private:
-    std::ifstream in_;
+    explicit CandumpReader(std::unique_ptr<std::istream> in) : in_(std::move(in)) {}
+    std::unique_ptr<std::istream> in_;
     std::size_t line_ = 0, records_ = 0, malformed_ = 0, unknown_id_ = 0;
     std::vector<CandumpIssue> issues_;
 };
