@@ -1,4 +1,5 @@
-// candump line parser, line by line, and the streaming CandumpReader on the same bytes as a file.
+// candump line parser, line by line, and the streaming CandumpReader on the same bytes (from
+// memory: the same line loop as on a file).
 // Property: a parsed line formats back to a line that parses to the same record.
 #include "fuzz_util.hpp"
 
@@ -35,8 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         }
         start = end + 1;
     }
-    const std::string& path = insole::fuzz::write_scratch(".log", data, size);
-    CandumpReader reader(path);
+    CandumpReader reader = CandumpReader::from_text(std::string(all));
     CandumpRecord rec;
     std::size_t n = 0;
     while (reader.next(rec)) ++n;

@@ -1,5 +1,5 @@
-// NavConfig JSON (sim/app/config_json.cpp): the --config file reader and the recording "noise"
-// overlay. Only ConfigError may escape; an accepted config survives to_json -> apply_json.
+// NavConfig JSON (sim/app/config_json.cpp): the --config reader (apply_config_text, what
+// apply_config_file runs on the file's text) and the recording "noise" overlay. Only ConfigError may escape; an accepted config survives to_json -> apply_json.
 #include "fuzz_util.hpp"
 
 #include "config_json.hpp"
@@ -8,10 +8,10 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace insole;
-    const std::string& path = fuzz::write_scratch("_config.json", data, size);
+    const std::string text(reinterpret_cast<const char*>(data), size);
     nav::NavConfig cfg;
     try {
-        config::apply_config_file(path, cfg);
+        config::apply_config_text(text, "fuzz_config.json", cfg);
         nav::NavConfig again;
         config::apply_json(config::to_json(cfg), "round trip", again);
         if (config::to_json(again) != config::to_json(cfg)) fuzz::violated("to_json/apply_json round trip");
@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     nav::NavConfig noise;
     try {
-        config::apply_recording_noise(std::string(reinterpret_cast<const char*>(data), size), "fuzz", noise);
+        config::apply_recording_noise(text, "fuzz", noise);
     } catch (const config::ConfigError&) {
     }
     return 0;

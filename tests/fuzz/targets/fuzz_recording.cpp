@@ -1,4 +1,5 @@
-// The canonical recording reader, fed the input as a file: framing (EventLogReader), LCM decode
+// The canonical recording reader, fed the input from memory (the same EventLogReader code as a
+// file, without the file I/O per input): framing (EventLogReader), LCM decode
 // of every message type, validation, and what `insole replay` does with the INSOLE_INFO json
 // (the "noise" overlay and the raw-frame "board" decode config). Only the documented error types
 // may escape; anything else (another exception, a sanitizer report) is a finding.
@@ -14,9 +15,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace insole;
-    const std::string& path = fuzz::write_scratch(".lcm", data, size);
     try {
-        recording::RecordingReader reader(path);
+        recording::RecordingReader reader(data, size, "fuzz.lcm");
         recording::Record rec;
         std::uint64_t handed_out = 0;
         while (reader.next(rec)) ++handed_out;

@@ -1,6 +1,9 @@
 // The firmware replay file (firmware/app/include/insole/app/replay_record.hpp): header and
 // record decode, the exact byte round trip of encode(decode(x)), and the replay step the QEMU
 // image runs on each record (main_qemu_replay.cpp: the navigator's rate comes from the header).
+// The navigator steps only the first kNavRecords records of an input: a step costs ~100x a
+// record decode under the sanitizers, and a low header rate (few samples of alignment) lets the
+// fuzzer reach navigation within them; the decode round trip covers every record.
 #include "fuzz_util.hpp"
 
 #include "insole/app/replay_record.hpp"
@@ -8,6 +11,10 @@
 
 #include <cstring>
 #include <memory>
+
+namespace {
+constexpr std::size_t kNavRecords = 8;
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace insole;
@@ -38,7 +45,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         app::decode(p, pr);
         app::encode(pr, rb);
         if (std::memcmp(rb, p, app::kRecordSize) != 0) fuzz::violated("pose record round trip");
-        if (navigator) {
+        if (navigator && i < kNavRecords) {
             const app::PoseRecord o = app::replay_step(*navigator, r, out);
             app::encode(o, rb);
         }
