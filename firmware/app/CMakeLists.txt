@@ -52,6 +52,8 @@ if(CMAKE_CROSSCOMPILING)
   target_link_libraries(insole_fw_qemu_bench PRIVATE insole_nav_profiled insole_app_common insole_board_stm32f405
       insole_board_ld_qemu insole_board_semihosting insole_protocol insole_hal insole_warnings)
   insole_firmware_image(insole_fw_qemu_bench)
-elseif(NOT INSOLE_CORE_ONLY)
+elseif(NOT INSOLE_CORE_ONLY AND NOT INSOLE_SANITIZE)
+  # The host reference of the QEMU replay (a third compile of navigator.cpp). Only the qemu label
+  # uses it, and the sanitizer preset does not run that label, so a sanitizer build skips it.
   add_subdirectory(host)
 endif()

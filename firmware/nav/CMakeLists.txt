@@ -1,8 +1,11 @@
 # The navigation core: pure numerics, no I/O, no heap after construction, no exceptions, no RTTI.
-add_library(insole_nav STATIC
-  src/navigator.cpp
-  src/strict_instantiations.cpp
-)
+add_library(insole_nav STATIC src/navigator.cpp)
+# strict_instantiations.cpp compiles every class template of the core in both precisions under the
+# strict warnings (issue 7). It is a compile-time check, so the sanitizer build, which runs the same
+# code through the tests, skips it (with navigator.cpp it is the slowest unit under ASan).
+if(NOT INSOLE_SANITIZE)
+  target_sources(insole_nav PRIVATE src/strict_instantiations.cpp)
+endif()
 target_include_directories(insole_nav PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(insole_nav PUBLIC Eigen3::Eigen PRIVATE insole_warnings)
 target_compile_options(insole_nav PRIVATE
