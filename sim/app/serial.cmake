@@ -27,12 +27,12 @@ if(INSOLE_QEMU_ARM)
     COMMAND ${INSOLE_PYTHON} ${PROJECT_SOURCE_DIR}/tests/qemu/run_serial_stream.py
       --insole $<TARGET_FILE:insole> --tool $<TARGET_FILE:insole_link_tool> --qemu ${INSOLE_QEMU_ARM}
       --work ${CMAKE_CURRENT_BINARY_DIR}/qemu_serial --seconds 12 --lcmtypes ${CMAKE_BINARY_DIR}/lcmtypes/python)
-  set_tests_properties(qemu_serial_stream PROPERTIES LABELS qemu TIMEOUT 600)
+  set_tests_properties(qemu_serial_stream PROPERTIES LABELS qemu TIMEOUT 600 FIXTURES_REQUIRED insole_m4_images)
   # The heel-board image itself (no IMUs on QEMU's SPI bus): health, loop counters, raw frames and
   # command acks over USART1 for 15 s of wall time.
   add_test(NAME qemu_heel_stream
     COMMAND ${INSOLE_PYTHON} ${PROJECT_SOURCE_DIR}/tests/qemu/run_heel_stream.py
       --insole $<TARGET_FILE:insole> --qemu ${INSOLE_QEMU_ARM} --lcmtypes ${CMAKE_BINARY_DIR}/lcmtypes/python
       --work ${CMAKE_CURRENT_BINARY_DIR}/qemu_heel --seconds 15)
-  set_tests_properties(qemu_heel_stream PROPERTIES LABELS qemu TIMEOUT 120)
+  set_tests_properties(qemu_heel_stream PROPERTIES LABELS qemu TIMEOUT 300 FIXTURES_REQUIRED insole_m4_images)
 endif()

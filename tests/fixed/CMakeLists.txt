@@ -23,5 +23,5 @@ if(INSOLE_QEMU_ARM AND INSOLE_ARM_GXX)
     COMMAND bash ${fixed_script} --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/qemu
       --vectors ${CMAKE_CURRENT_BINARY_DIR}/mall/mall_fixed.bin)
   set_tests_properties(qemu_fixed_point_agreement_mall PROPERTIES LABELS qemu TIMEOUT 900
-    FIXTURES_REQUIRED insole_fixed_vectors)
+    FIXTURES_REQUIRED "insole_fixed_vectors;insole_m4_images")
 endif()

@@ -26,5 +26,5 @@ if(INSOLE_QEMU_ARM AND INSOLE_ARM_GXX)
     COMMAND ${PROJECT_SOURCE_DIR}/tests/qemu/run_replay.sh
       --ref $<TARGET_FILE:insole_replay_ref> --source ${PROJECT_SOURCE_DIR}
       --work ${CMAKE_CURRENT_BINARY_DIR}/qemu_replay --seconds 60 --python ${_qemu_python} --bit-identical)
-  set_tests_properties(qemu_replay_walk60 PROPERTIES LABELS qemu TIMEOUT 900)
+  set_tests_properties(qemu_replay_walk60 PROPERTIES LABELS qemu TIMEOUT 900 FIXTURES_REQUIRED insole_m4_images)
 endif()
