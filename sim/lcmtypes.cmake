@@ -1,7 +1,8 @@
 # C++ and Python bindings of sim/lcmtypes/*.lcm, generated at build time by lcm-gen.
 #   C++:    ${CMAKE_BINARY_DIR}/lcmtypes/cpp/insole/<type>.hpp   (target insole_lcmtypes)
 #   Python: ${CMAKE_BINARY_DIR}/lcmtypes/python/insole/          (used by tools/py)
-# Only the header-only <lcm/lcm_coretypes.h> is needed; nothing links liblcm.
+# Only the header-only <lcm/lcm_coretypes.h> is needed; nothing links liblcm. The C++ string
+# decode is hardened after generation (tools/cmake/lcm_harden.cmake: a length prefix below 1).
 
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 find_path(LCM_CORETYPES_INCLUDE_DIR lcm/lcm_coretypes.h REQUIRED)
@@ -28,7 +29,8 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -E make_directory ${INSOLE_LCM_CPP_DIR} ${INSOLE_LCM_PY_DIR}
   COMMAND ${LCM_GEN_EXECUTABLE} --cpp --cpp-std c++11 --cpp-hpath ${INSOLE_LCM_CPP_DIR}
           --python --ppath ${INSOLE_LCM_PY_DIR} ${INSOLE_LCM_FILES}
-  DEPENDS ${INSOLE_LCM_FILES}
+  COMMAND ${CMAKE_COMMAND} -DDIR=${INSOLE_LCM_CPP_DIR}/insole -P ${PROJECT_SOURCE_DIR}/tools/cmake/lcm_harden.cmake
+  DEPENDS ${INSOLE_LCM_FILES} ${PROJECT_SOURCE_DIR}/tools/cmake/lcm_harden.cmake
   COMMENT "lcm-gen: C++ and Python bindings of sim/lcmtypes"
   VERBATIM)
 add_custom_target(insole_lcmtypes_generate ALL DEPENDS ${_lcm_outputs})
