@@ -4,8 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <bitset>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <type_traits>
+#include <utility>
 
 namespace {
 
@@ -229,6 +235,176 @@ TYPED_TEST(RobustFusionTest, DisabledIsThePlainMean) {
     ImuSample<S> out;
     ASSERT_TRUE(fusion.fuse(f, out));
     EXPECT_EQ(fusion.usage().gyro_mask, 0xFF);
+}
+
+}  // namespace
+
+namespace {
+
+// The sorting network of the median: the two middle values of every 0/1 input (the 0-1 principle:
+// a comparator network that sorts all 256 of them sorts every input) and of random ones with
+// ties, against a plain sort.
+TYPED_TEST(RobustFusionTest, MedianNetworkMatchesSort) {
+    using S = TypeParam;
+    for (int bits = 0; bits < 256; ++bits) {
+        S x[8];
+        int ones = 0;
+        for (int i = 0; i < 8; ++i) {
+            x[i] = S((bits >> i) & 1);
+            ones += (bits >> i) & 1;
+        }
+        S lower = S(-1), upper = S(-1);
+        detail::middle_of_eight(x, lower, upper);
+        EXPECT_EQ(lower, S(ones >= 5 ? 1 : 0)) << bits;
+        EXPECT_EQ(upper, S(ones >= 4 ? 1 : 0)) << bits;
+    }
+    std::uint32_t state = 12345u;
+    for (int trial = 0; trial < 2000; ++trial) {
+        S x[8], sorted[8];
+        for (int i = 0; i < 8; ++i) {
+            state = state * 1664525u + 1013904223u;
+            x[i] = sorted[i] = S(static_cast<int>(state >> 27) - 16) * S(0.25);  // 32 levels: many ties
+        }
+        for (int p = 1; p < 8; ++p)
+            for (int q = p; q > 0 && sorted[q - 1] > sorted[q]; --q) std::swap(sorted[q], sorted[q - 1]);
+        S lower, upper;
+        detail::middle_of_eight(x, lower, upper);
+        EXPECT_EQ(lower, sorted[3]) << trial;
+        EXPECT_EQ(upper, sorted[4]) << trial;
+    }
+}
+
+}  // namespace
+
+namespace {
+
+// Uniform integers in [-k, k], reproducible.
+struct Lcg {
+    std::uint32_t state;
+    int operator()(int k) {
+        state = state * 1664525u + 1013904223u;
+        return static_cast<int>((state >> 8) % static_cast<std::uint32_t>(2 * k + 1)) - k;
+    }
+};
+
+void add_counts(std::int16_t& r, int d) { r = static_cast<std::int16_t>(std::clamp(r + d, -32767, 32766)); }
+
+// Frame n of a swinging board (up to 6 rad/s, 12 rad/s^2) with noise that grows in steps (up to
+// 63 LSB on the accelerometers, 26 on the gyros: residuals near the gates) and faults: gyro and
+// accel biases that sweep across the gates, one to four IMUs at a time (exclusion, re-admission
+// with hysteresis), an intermittent one (the re-admission count restarts); a dead IMU (7
+// candidates, then re-admission through the gate), saturation, 2 and 3 candidates;
+// magnetometers with an outlier, missing and phase-shifted samples, overflow.
+template <typename S> RawArrayFrame noisy_faulty_frame(const Rig<S>& rig, int n, Lcg& rng) {
+    const S t = S(n) * S(0.0025);
+    const Vec3<S> w(S(0.5) * std::sin(S(3) * t), S(6) * std::sin(S(2) * t), S(0.3) * std::cos(S(5) * t));
+    const Vec3<S> alpha(S(1.5) * std::cos(S(3) * t), S(12) * std::cos(S(2) * t), S(-1.5) * std::sin(S(5) * t));
+    RawArrayFrame f = rig.frame(n, gravity<S>() + Vec3<S>(S(2) * std::sin(S(7) * t), S(0), S(0)), w, alpha);
+    const int level = (n / 250) % 4;
+    const int noise_a = 3 + 20 * level, noise_g = 2 + 8 * level;
+    for (int i = 0; i < kArrayImuCount; ++i)
+        for (int a = 0; a < 3; ++a) {
+            add_counts(f.accel_lsb[i][a], rng(noise_a));
+            add_counts(f.gyro_lsb[i][a], rng(noise_g));
+            f.mag_lsb[i][a] = static_cast<std::int16_t>(100 * (a + 1) + rng(6));
+        }
+    if (n >= 200 && n < 1600) {  // IMU 2 gyro: 0 -> 160 -> 0 -> 160 -> 0 LSB on every axis
+        const double s = std::sin(3.14159265358979 * (n - 200) / 700.0);
+        for (int a = 0; a < 3; ++a) add_counts(f.gyro_lsb[2][a], static_cast<int>(160.0 * s * s));
+    }
+    if (n >= 800 && n < 1200) add_counts(f.accel_lsb[5][2], 400);
+    if (n >= 1000 && n < 1300) {  // a second accel and a second and third gyro at the same time
+        add_counts(f.accel_lsb[6][0], 300);
+        add_counts(f.gyro_lsb[6][1], 120);
+    }
+    if (n >= 1400 && n < 2000) add_counts(f.accel_lsb[0][1], (n - 1400) / 2);  // a slow ramp
+    if (n >= 1800 && n < 1850) f.imu_status[3] = 0;
+    if (n >= 2000 && n < 2010) f.accel_lsb[1][0] = INT16_MAX;
+    for (int i = 0; i < 6; ++i)
+        if (n >= 2200 && n < 2230) f.imu_status[i] = 0;  // 2 candidates: no gate
+    for (int i = 0; i < 5; ++i)
+        if (n >= 2400 && n < 2420) f.imu_status[i] = 0;  // 3 candidates
+    if (n >= 2600 && n < 3000 && n % 9 < 6) add_counts(f.gyro_lsb[7][0], 300);  // intermittent
+    for (int i = 0; i < 4; ++i)  // one to four of eight biased: at four the median is off the good ones
+        if (n >= 3300 + 10 * i && n < 3500) add_counts(f.accel_lsb[i][2], 400);
+    // Three of eight just beyond the gate (1.0 m/s^2 = 210 LSB here) on one axis, for one frame
+    // each: the mean is 3/8 of the way over, the median is not; only |x - c| + d bounds r.
+    if (n >= 3100 && n < 3106 && n % 2 == 0)
+        for (int i = 5; i < 8; ++i) add_counts(f.accel_lsb[i][0], 220);
+    for (int i = 0; i < kArrayImuCount; ++i) {
+        const bool shifted = i == 6 && n >= 3000 && n < 3200;
+        const bool absent = i == 7 && n >= 3000 && n < 3100;
+        f.mag_status[i] = !absent && n % 4 == (shifted ? 2 : 0) ? kMagFresh : 0;
+    }
+    if (n >= 500 && n < 1500) add_counts(f.mag_lsb[4][0], 800);  // 120 uT: beyond the 100 uT gate
+    if (n >= 3300 && n < 3320) f.mag_status[0] |= kMagOverflow;
+    if (n >= 3500 && n < 3700) add_counts(f.mag_lsb[2][1], 500);  // 75 uT: within
+    if (n >= 3700 && n < 3800) add_counts(f.mag_lsb[2][1], 900);
+    return f;
+}
+
+// The median-free gate (RobustFusionConfig::fast_gate) makes exactly the median path's decisions:
+// the same outputs (bit for bit), masks, health and counters on every frame, under the default
+// gates, with immediate re-admission (readmit_frames 0, which the fast path must leave to the
+// median) and with tight gates and readmit_ratio > 1; and it decides most gatings.
+TYPED_TEST(RobustFusionTest, FastGateMakesTheMedianPathsDecisions) {
+    using S = TypeParam;
+    static_assert(std::has_unique_object_representations_v<FusionCounters>, "compared with memcmp");
+    Rig<S> rig;
+    RobustFusionConfig<S> configs[3];
+    configs[1].persist_frames = 1;
+    configs[1].readmit_frames = 0;
+    configs[1].readmit_ratio = S(1.5);
+    configs[2].gate_sigmas = S(3);
+    configs[2].readmit_frames = 5;
+    configs[2].readmit_ratio = S(1.2);  // above 1: re-admission counts beyond the gate
+    configs[2].learn_offsets = false;
+    constexpr int kFrames = 4000;
+    for (int k = 0; k < 3; ++k) {
+        RobustFusionConfig<S> slow_rc = configs[k];
+        slow_rc.fast_gate = false;
+        ArrayFusion<S> fast(rig.cfg, nullptr, configs[k]), slow(rig.cfg, nullptr, slow_rc);
+        Lcg rng{static_cast<std::uint32_t>(7 + k)};
+        int readmissions = 0;
+        std::uint8_t excluded_before = 0;
+        for (int n = 0; n < kFrames; ++n) {
+            const RawArrayFrame f = noisy_faulty_frame(rig, n, rng);
+            ImuSample<S> a, b;
+            const bool ra = fast.fuse(f, a), rb = slow.fuse(f, b);
+            ASSERT_EQ(ra, rb) << "config " << k << " frame " << n;
+            ASSERT_TRUE(a.accel == b.accel && a.gyro == b.gyro && a.mag == b.mag) << "config " << k << " frame " << n;
+            ASSERT_EQ(a.mag_valid, b.mag_valid) << "config " << k << " frame " << n;
+            ASSERT_EQ(a.imu_excluded, b.imu_excluded) << "config " << k << " frame " << n;
+            ASSERT_EQ(fast.usage().accel_mask, slow.usage().accel_mask) << "config " << k << " frame " << n;
+            ASSERT_EQ(fast.usage().gyro_mask, slow.usage().gyro_mask) << "config " << k << " frame " << n;
+            ASSERT_EQ(fast.usage().mag_mask, slow.usage().mag_mask) << "config " << k << " frame " << n;
+            ASSERT_EQ(fast.health().excluded, slow.health().excluded) << "config " << k << " frame " << n;
+            ASSERT_EQ(fast.health().mag_excluded, slow.health().mag_excluded) << "config " << k << " frame " << n;
+            for (int i = 0; i < kArrayImuCount; ++i)
+                ASSERT_EQ(fast.health().reason[i], slow.health().reason[i]) << "config " << k << " frame " << n;
+            ASSERT_EQ(std::memcmp(&fast.counters(), &slow.counters(), sizeof(FusionCounters)), 0)
+                << "config " << k << " frame " << n;
+            const std::uint8_t ex = fast.health().excluded;
+            readmissions += static_cast<int>(std::bitset<8>(static_cast<unsigned>(excluded_before & ~ex)).count());
+            excluded_before = ex;
+        }
+        std::uint32_t exclusions = 0, gated = 0;
+        for (int i = 0; i < kArrayImuCount; ++i) {
+            exclusions += fast.counters().exclusions[i];
+            gated += fast.counters().accel_gated[i] + fast.counters().gyro_gated[i] + fast.counters().mag_gated[i];
+        }
+        // The scenario does what it is for: IMUs excluded and back, samples beyond the gates.
+        EXPECT_GE(exclusions, 10u) << "config " << k;
+        EXPECT_GE(readmissions, 10) << "config " << k;
+        EXPECT_GE(gated, 500u) << "config " << k;
+        EXPECT_EQ(slow.fast_decisions(), 0u) << "config " << k;
+        // About 2.25 gatings a frame (accel, gyro, mag every 4th): the fast path takes the
+        // quiet ones, the median path the rest.
+        EXPECT_GE(fast.fast_decisions(), static_cast<std::uint32_t>(kFrames / 2)) << "config " << k;
+        EXPECT_LE(fast.fast_decisions(), static_cast<std::uint32_t>(2 * kFrames)) << "config " << k;
+        std::printf("config %d: %u exclusions, %d re-admissions, %u gated, %u of ~%d gatings without the median\n", k,
+                    exclusions, readmissions, gated, fast.fast_decisions(), kFrames * 9 / 4);
+    }
 }
 
 }  // namespace

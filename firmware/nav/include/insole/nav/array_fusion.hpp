@@ -30,6 +30,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace insole::nav {
 
@@ -122,6 +123,9 @@ template <typename S> struct RobustFusionConfig {
     bool learn_offsets = true;
     int offset_tau_frames = 8000;  // 20 s at 400 Hz
     S still_rate_rad_s = S(0.1);
+    // Decide the common frame without the median (ArrayFusion::gate_without_median). The same
+    // decisions and outputs either way; false (tests, benchmarks) forces the median path.
+    bool fast_gate = true;
 
     RobustFusionConfig() {
         for (int i = 0; i < kArrayImuCount; ++i) {
@@ -175,11 +179,36 @@ struct FusionCounters {
     std::uint32_t exclusions[kArrayImuCount] = {};    // transitions to excluded
 };
 
+namespace detail {
+// The two middle values of eight, x[3] and x[4] after sorting, by Batcher's odd-even merge
+// network (19 compare-exchanges; the compiler drops those that cannot reach the two outputs).
+// Branch-free min/max: the generic insertion sort mispredicted on every noisy frame.
+template <typename S> inline void middle_of_eight(const S* in, S& lower, S& upper) {
+    S x[8];
+    for (int i = 0; i < 8; ++i) x[i] = in[i];
+    const auto cx = [&x](int a, int b) {
+        const S lo = x[b] < x[a] ? x[b] : x[a];
+        const S hi = x[b] < x[a] ? x[a] : x[b];
+        x[a] = lo;
+        x[b] = hi;
+    };
+    cx(0, 1); cx(2, 3); cx(4, 5); cx(6, 7);  // sorted pairs
+    cx(0, 2); cx(1, 3); cx(4, 6); cx(5, 7);  // sorted quads
+    cx(1, 2); cx(5, 6);
+    cx(0, 4); cx(1, 5); cx(2, 6); cx(3, 7);  // merge of the quads
+    cx(2, 4); cx(3, 5);
+    cx(1, 2); cx(3, 4); cx(5, 6);
+    lower = x[3];
+    upper = x[4];
+}
+}  // namespace detail
+
 template <typename S> class ArrayFusion {
 public:
     explicit ArrayFusion(const ArrayFusionConfig<S>& cfg, const ImuCalibration<S>* calib = nullptr,
                          const RobustFusionConfig<S>& robust = RobustFusionConfig<S>())
         : rc_(robust) {
+        beyond_factor_ = (rc_.readmit_ratio > S(1) ? rc_.readmit_ratio : S(1)) * (S(1) + kFastMargin);
         const S deg = S(3.14159265358979323846) / S(180);
         const Mat3<S> ak = ak8963_to_mpu<S>();
         for (int i = 0; i < kArrayImuCount; ++i) {
@@ -225,14 +254,23 @@ public:
                                usage_.gyro_mask, w, gyro_rel_, gyro_learned_, still);
         Vec3<S> alpha = Vec3<S>::Zero();
         if (nw > 0 && have_prev_w_) {
-            const S dt = static_cast<S>(in.t_us - prev_t_us_) * S(1e-6);
-            if (dt > S(0) && dt < rc_.max_alpha_dt_s) alpha = (w - prev_w_) / dt;
+            // Through int32: the M4 has no int64 -> float instruction (a library call). Intervals
+            // beyond int32 (35 min) are far above max_alpha_dt_s anyway.
+            const std::int64_t dt_us = in.t_us - prev_t_us_;
+            if (dt_us > 0 && dt_us < INT32_MAX) {
+                const S dt = static_cast<S>(static_cast<std::int32_t>(dt_us)) * S(1e-6);
+                if (dt < rc_.max_alpha_dt_s) alpha = (w - prev_w_) / dt;
+            }
         }
+        // Lever-arm terms w x (w x r) + alpha x r = L r, L = w w^T - |w|^2 I + [alpha]x, built once
+        // per frame: one 3x3 product per IMU instead of three cross products.
+        const bool lever = rc_.enabled && nw > 0;
+        const Mat3<S> lever_m = lever ? lever_arm_matrix(w, alpha) : Mat3<S>::Zero();
         Vec3<S> fv[kArrayImuCount];
         for (int i = 0; i < kArrayImuCount; ++i)
             if (accel_ok[i]) {
                 fv[i] = accel_[i] * counts(in.accel_lsb[i]) - accel_off_[i];
-                if (rc_.enabled && nw > 0) fv[i] -= w.cross(w.cross(pos_[i])) + alpha.cross(pos_[i]);
+                if (lever) fv[i] -= lever_m * pos_[i];
             }
         Vec3<S> f;
         const int nf = combine(fv, accel_ok, nullptr, accel_gate_, rc_.gate_rel, accel_track_, counters_.accel_gated,
@@ -261,6 +299,8 @@ public:
     const FusionUsage& usage() const { return usage_; }
     const FusionHealth& health() const { return health_; }
     const FusionCounters& counters() const { return counters_; }
+    // Gatings (one per sensor and frame) decided without the median; diagnostics and tests.
+    std::uint32_t fast_decisions() const { return fast_decisions_; }
 
     // The per-IMU conversion matrices (counts -> SI in body axes, before the offset), for tests
     // and diagnostics.
@@ -289,6 +329,17 @@ private:
         return Vec3<S>(static_cast<S>(v[0]), static_cast<S>(v[1]), static_cast<S>(v[2]));
     }
     static void set_bit(std::uint8_t& mask, int i) { mask = static_cast<std::uint8_t>(mask | (1u << i)); }
+
+    // L with L r = w x (w x r) + alpha x r for every r.
+    static Mat3<S> lever_arm_matrix(const Vec3<S>& w, const Vec3<S>& alpha) {
+        const S xx = w.x() * w.x(), yy = w.y() * w.y(), zz = w.z() * w.z();
+        const S xy = w.x() * w.y(), xz = w.x() * w.z(), yz = w.y() * w.z();
+        Mat3<S> l;
+        l << -(yy + zz), xy - alpha.z(), xz + alpha.y(),
+             xy + alpha.z(), -(xx + zz), yz - alpha.x(),
+             xz - alpha.y(), yz + alpha.x(), -(xx + yy);
+        return l;
+    }
 
     // Dead / stuck / saturated bits of IMU i in this frame; keeps the stuck history.
     std::uint8_t hard_faults(const RawArrayFrame& in, int i) {
@@ -330,7 +381,13 @@ private:
             int n = 0;
             for (int i = 0; i < kArrayImuCount; ++i)
                 if (ok[i]) x[n++] = v[i][a];
-            for (int p = 1; p < n; ++p)  // insertion sort: n <= 8
+            if (n == kArrayImuCount) {  // the common case: a sorting network
+                S lower, upper;
+                detail::middle_of_eight(x, lower, upper);
+                c[a] = S(0.5) * (lower + upper);
+                continue;
+            }
+            for (int p = 1; p < n; ++p)  // insertion sort: n < 8
                 for (int q = p; q > 0 && x[q - 1] > x[q]; --q) {
                     const S t = x[q];
                     x[q] = x[q - 1];
@@ -339,6 +396,66 @@ private:
             c[a] = (n % 2 == 1) ? x[n / 2] : S(0.5) * (x[n / 2 - 1] + x[n / 2]);
         }
         return c;
+    }
+
+    // Step 3 for the common frame, without the median and without a square root per IMU. With
+    // A = the candidates not excluded, c = their mean and [lo, hi] their per-axis range: when A
+    // holds more than half of the candidates, the per-axis median lies in [lo, hi] on every axis
+    // (fewer than half of the values are below lo, fewer than half above hi), so
+    // |median - c| <= d = |max(hi - c, c - lo)|, r_i = |x_i - median| = e_i +- d with
+    // e_i = |x_i - c|, and |median| = |c| +- d. If every IMU in A has e_i + d within its smallest
+    // possible gate, and every excluded candidate e_i - d beyond its largest one and beyond
+    // readmit_ratio x that gate, the median path decides exactly this: A used (over = 0), the
+    // excluded ones gated and not re-admitted (good = 0; with readmit_frames < 1 the median path
+    // would re-admit them, so such a frame is left to it). Both bounds keep a margin for the
+    // rounding of either path: relative to the gate (kFastMargin), and absolute, kRoundSlack ulp
+    // of |c| + d (a gate small against the values, e.g. a float magnetometer near its range).
+    // Ties among the values do not affect the bound; a residual on or near a gate boundary fails
+    // the margin and the frame goes to the median path.
+    // Returns |A| and mean = the sum over A (the median path's sum, same order), or 0 when
+    // undecided (state untouched).
+    int gate_without_median(const Vec3<S>* v, const bool* ok, int candidates, const S* gate_abs, S gate_rel,
+                            Track* track, std::uint32_t* gated, std::uint8_t& used_mask, Vec3<S>& mean) {
+        int m = 0;
+        Vec3<S> lo = Vec3<S>::Zero(), hi = Vec3<S>::Zero(), sum = Vec3<S>::Zero();
+        for (int i = 0; i < kArrayImuCount; ++i) {
+            if (!ok[i] || track[i].excluded) continue;
+            lo = m == 0 ? v[i] : Vec3<S>(lo.cwiseMin(v[i]));
+            hi = m == 0 ? v[i] : Vec3<S>(hi.cwiseMax(v[i]));
+            sum += v[i];
+            ++m;
+        }
+        if (2 * m <= candidates || (m < candidates && rc_.readmit_frames < 1)) return 0;
+        const Vec3<S> c = sum / static_cast<S>(m);
+        const S d = (hi - c).cwiseMax(c - lo).norm();
+        const S cn = c.norm();
+        const S slack = kRoundSlack * std::numeric_limits<S>::epsilon() * (cn + d);
+        const S rel_lo = gate_rel * (cn > d ? cn - d : S(0));
+        const S rel_hi = gate_rel * (cn + d);
+        for (int i = 0; i < kArrayImuCount; ++i) {
+            if (!ok[i]) continue;
+            const S e2 = (v[i] - c).squaredNorm();
+            if (!track[i].excluded) {
+                const S t = (gate_abs[i] + rel_lo) * (S(1) - kFastMargin) - d - slack;  // e_i <= t: within
+                if (!(t > S(0) && e2 <= t * t)) return 0;
+            } else {
+                const S t = (gate_abs[i] + rel_hi) * beyond_factor_ + d + slack;  // e_i > t: beyond
+                if (!(e2 > t * t)) return 0;
+            }
+        }
+        for (int i = 0; i < kArrayImuCount; ++i) {
+            if (!ok[i]) continue;
+            if (track[i].excluded) {
+                ++gated[i];
+                track[i].good = 0;
+            } else {
+                track[i].over = 0;
+                set_bit(used_mask, i);
+            }
+        }
+        ++fast_decisions_;
+        mean = sum;
+        return m;
     }
 
     // Gate and mean of one sensor over the candidates; returns how many were used.
@@ -366,10 +483,15 @@ private:
         mean = Vec3<S>::Zero();
         if (candidates == 0) return 0;
         const bool gating = rc_.enabled && candidates >= 3;
-        const Vec3<S> centre = gating ? median(v, ok) : Vec3<S>::Zero();
-        const S centre_norm = centre.norm();
-        int n = 0;
-        for (int i = 0; i < kArrayImuCount; ++i) {
+        // The common frame is decided without the median (same decisions, see gate_without_median;
+        // n samples used, mean = their sum); otherwise the median path below.
+        int n = gating && rc_.fast_gate
+                    ? gate_without_median(v, ok, candidates, gate_abs, gate_rel, track, gated, used_mask, mean)
+                    : 0;
+        const bool decided = n > 0;
+        const Vec3<S> centre = gating && !decided ? median(v, ok) : Vec3<S>::Zero();
+        const S centre_norm = decided ? S(0) : centre.norm();
+        for (int i = 0; i < kArrayImuCount && !decided; ++i) {
             if (!ok[i]) continue;
             Track& t = track[i];
             bool use = true;
@@ -487,7 +609,10 @@ private:
         }
     }
 
+    static constexpr S kFastMargin = S(1e-4);  // gate_without_median's margin, relative to the gate
+    static constexpr S kRoundSlack = S(64);    // and its absolute one, in ulp of the values
     RobustFusionConfig<S> rc_;
+    S beyond_factor_ = S(1);  // max(1, readmit_ratio) (1 + kFastMargin): surely gated and not re-admitted
     Mat3<S> accel_[kArrayImuCount];
     Mat3<S> gyro_[kArrayImuCount];
     Mat3<S> mag_[kArrayImuCount];
@@ -513,6 +638,7 @@ private:
     FusionUsage usage_{};
     FusionHealth health_{};
     FusionCounters counters_{};
+    std::uint32_t fast_decisions_ = 0;
 };
 
 }  // namespace insole::nav
