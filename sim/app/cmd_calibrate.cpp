@@ -25,7 +25,7 @@ namespace {
 
 const char kHelp[] = R"(usage: insole calibrate RECORDING -o CALIB.json [--method paper|ellipse|ellipsoid]
                         [--config PARAMS.json] [--min-coverage-deg D] [--min-stances N]
-                        [--truth TRUTH.csv]
+                        [--max-residual-pct P] [--truth TRUTH.csv]
 
 Magnetometer calibration from a calibration walk (a loop turning 15-35 deg per step so the stance
 headings cover the circle). The navigator (ZUPT only) finds the stance phases; each stance's mean
@@ -35,7 +35,10 @@ field (fresh magnetometer frames only) is levelled with the stance roll/pitch an
   ellipse    least-squares 2-D ellipse (algebraic conic fit with the ellipse constraint)
   ellipsoid  3-D ellipsoid over every fresh body-frame sample of the recording
 Refuses (exit 1, nothing written) when the walk's headings (gyro) cover less than
---min-coverage-deg (default 270) or there are fewer than --min-stances (default 20) stances.
+--min-coverage-deg (default 270), there are fewer than --min-stances (default 20) stances, or
+the fit is bad: the RMS radial residual of the calibrated horizontal field about its mean radius
+exceeds --max-residual-pct (default 10) percent of that radius (a disturbed field, or a sensor
+whose distortion is not an ellipse).
 
   -o, --output FILE   calibration JSON (read by 'insole replay --calib')
   --config FILE       navigator parameters (e.g. mag.declination_rad, mag.level_with_ekf)
@@ -132,7 +135,7 @@ nav::MagCalibration<double> load_mag_calibration(const std::string& path) {
 int run_calibrate(const Args& argv) {
     const cli::ParsedArgs args = cli::parse_args(argv, {{"--output", true, "-o"}, {"--method", true}, {"--config", true},
                                                         {"--min-coverage-deg", true}, {"--min-stances", true},
-                                                        {"--truth", true}});
+                                                        {"--max-residual-pct", true}, {"--truth", true}});
     if (args.help) {
         std::fputs(kHelp, stdout);
         return cli::kExitOk;
@@ -145,6 +148,8 @@ int run_calibrate(const Args& argv) {
         throw cli::UsageError("unknown method '" + method + "' (paper, ellipse, ellipsoid)");
     const double min_cov = args.number("--min-coverage-deg", 270.0);
     const std::uint64_t min_stances = args.count("--min-stances", 20);
+    const double max_res_pct = args.number("--max-residual-pct", 10.0);
+    if (!(max_res_pct > 0)) throw cli::UsageError("--max-residual-pct must be positive");
 
     ReplayDriver<double> drv(path, 0.0);
     nav::NavConfig cfg;
@@ -219,6 +224,14 @@ int run_calibrate(const Args& argv) {
     double rres = 0;
     for (double r : radius) rres += (r - rmean) * (r - rmean);
     rres = std::sqrt(rres / static_cast<double>(radius.size()));
+    const double res_pct = rmean > 0 ? 100.0 * rres / rmean : 1e9;
+    if (!(res_pct <= max_res_pct)) {
+        std::snprintf(why, sizeof why,
+                      "bad fit: RMS radial residual %.2f uT is %.1f %% of the fitted radius %.2f uT (limit %.1f %%, "
+                      "--max-residual-pct): the field is disturbed or not an ellipse",
+                      rres, res_pct, rmean, max_res_pct);
+        throw std::runtime_error(path + ": refusing to calibrate: " + why);
+    }
 
     nlohmann::json j;
     j["format"] = kFormat;
@@ -241,6 +254,7 @@ int run_calibrate(const Args& argv) {
     j["heading_coverage_deg"] = coverage;
     j["horizontal_radius_ut"] = rmean;
     j["radius_residual_rms_ut"] = rres;
+    j["radius_residual_pct"] = res_pct;
     j["recording"] = path;
     std::string truth_text;
     if (const auto tp = args.value("--truth")) {
@@ -267,9 +281,9 @@ int run_calibrate(const Args& argv) {
     if (!f) throw std::runtime_error(out_path + ": cannot write");
     std::fprintf(stderr,
                  "insole calibrate: %s: method %s, %zu stances, coverage %.0f deg, offset %s uT, a %.2f b %.2f uT, angle "
-                 "%.3f rad, radius %.2f uT residual %.3f uT RMS%s\n",
+                 "%.3f rad, radius %.2f uT residual %.3f uT RMS (%.1f %%)%s\n",
                  out_path.c_str(), method.c_str(), n_stances, coverage, j["offset_ut"].dump().c_str(), cal.a,
-                 cal.b, cal.alpha, rmean, rres, truth_text.c_str());
+                 cal.b, cal.alpha, rmean, rres, res_pct, truth_text.c_str());
     return cli::kExitOk;
 }
 
