@@ -43,4 +43,7 @@ if(TARGET insole)
   add_test(NAME mag_calibration_file_invalid
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_calib_file.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/mag_calib_file)
   set_tests_properties(mag_calibration_file_invalid PROPERTIES LABELS unit TIMEOUT 120)
+  add_test(NAME mag_calibration_residual_gate
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_calib_gate.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/mag_calib_gate)
+  set_tests_properties(mag_calibration_residual_gate PROPERTIES LABELS unit TIMEOUT 120)
 endif()
