@@ -25,17 +25,21 @@ namespace insole::app {
 namespace {
 
 const char kRocHelp[] = R"(usage: insole roc RECORDING TRUTH.csv [RECORDING TRUTH.csv ...] -o DIR
-                  [--calib CALIB.json] [--config PARAMS.json] [--window W] [--pfa P]
+                  [--calib CALIB.json] [--imu-calib FILE] [--config PARAMS.json] [--window W]
+                  [--pfa P]
 
 ROC of the quasi-static field detectors. Each recording of 'insole sim' is replayed with pure
-ZUPT (so the gyro heading carries no magnetic correction); at every stance the three detectors'
+ZUPT (so the gyro heading carries no magnetic correction); at every stance the detectors'
 statistics are computed from the same per-stance features and compared with the truth label of
 that stance (TRUTH.csv's qsf column: the true field direction and magnitude were constant over
 the label window). Thresholds are swept:
   qsf       max |d|m|| over the window, uT
   iqsf      max over the window of |d|m||, |d psi_mag|, |d psi_gyro| each divided by its
             configured threshold (the sweep scales all three together; 1 = configured)
-  proposed  the GLRT T_n (gamma)
+  proposed  the GLRT T_n (gamma), without the gradient term
+  proposed_grad  the same plus the gradient term (1/W) sum g_k^2/sigma_grad^2 (mag.sigma_grad_ut;
+            g_k the step-to-step change of the RMS spread of the eight magnetometers), whether or
+            not mag.gradient_term enables it in the navigator
 Writes DIR/roc.csv (detector,window,threshold,pd,pfa,pd_curved,pd_straight,n), DIR/stances.csv
 (one row per stance: features, statistics, label, curved) and DIR/roc.json (Pd at Pfa <= P for
 each detector, the configured thresholds' Pd/Pfa/precision, iQSF's Pd on curved and straight
@@ -44,15 +48,19 @@ A stance is 'curved' when the true heading changed by more than 0.5 deg since th
 
   -o, --output DIR   output directory (must exist)
   --calib FILE       magnetometer calibration of 'insole calibrate'
+  --imu-calib FILE   per-IMU array calibration of 'insole imu-calib' (aligns the eight
+                     magnetometers, so their spread is the field gradient, not their mismatch)
   --config FILE      navigator parameters (mag.sigma_*, mag.window_steps, thresholds, ...)
   --window W         detector window in steps (default: the config's mag.window_steps)
   --pfa P            false-alarm bound for the reported Pd (default 0.05)
 )";
 
-const char kNoiseHelp[] = R"(usage: insole mag-noise RECORDING [TRUTH.csv] [--calib CALIB.json] [--config PARAMS.json]
-                        [-o NOISE.json]
+const char kNoiseHelp[] = R"(usage: insole mag-noise RECORDING [TRUTH.csv] [--calib CALIB.json] [--imu-calib FILE]
+                        [--config PARAMS.json] [-o NOISE.json]
 
-Estimates the noise of the proposed GLRT's per-step measurements y_k = [d_k, dI_k, d|m|_k]
+Estimates the noise of the proposed GLRT's per-step measurements y_k = [d_k, dI_k, d|m|_k, g_k]
+(g_k: step-to-step change of the eight magnetometers' RMS spread, sigma_grad_ut; only from
+recordings of the 8-IMU array; --imu-calib as for 'insole roc')
 (ALGORITHMS.md section 5) from quasi-static stances. With TRUTH.csv (from 'insole sim'), only
 pairs of consecutive stances that are both labelled quasi-static are used and the standard
 deviation is the RMS. Without truth (a real walk in a clean field, or stationary data in steps),
@@ -70,8 +78,11 @@ struct StanceRow {
     double t_s = 0;
     bool valid = false;        // magnetic features valid
     double psi_mag = 0, psi_g = 0, incl = 0, mag = 0;
+    double spread = 0;         // RMS spread of the array's magnetometers, uT
+    bool spread_valid = false;
     bool ready = false;        // the detector window is full
     double glrt = 0, qsf_stat = 0, iqsf_stat = 0;
+    double glrt_base = 0, glrt_grad = 0;  // the GLRT without / with the gradient term
     int label = -1;            // truth: 1 quasi-static, 0 not, -1 unknown (no truth stance)
     double true_yaw = 0;
     bool curved = false;
@@ -105,6 +116,7 @@ nav::NavConfig load_config(const std::string& rec_json, const std::string& where
 std::vector<StanceRow> collect(const std::string& path, const TruthIndex* truth, const cli::ParsedArgs& args,
                                int rec_index, nav::NavConfig& cfg_out) {
     ReplayDriver<double> drv(path, 0.0);
+    if (const auto c = args.value("--imu-calib")) drv.set_calibration_file(*c);
     nav::NavConfig cfg = load_config(drv.reader().info().json, path + ": INSOLE_INFO json", args);
     cfg_out = cfg;
     auto navigator = std::make_unique<nav::Navigator<double>>(cfg, drv.reader().info().nominal_rate_hz);
@@ -132,10 +144,14 @@ std::vector<StanceRow> collect(const std::string& path, const TruthIndex* truth,
         r.psi_g = out.gyro_heading;
         r.incl = out.mag_inclination;
         r.mag = out.mag_magnitude;
+        r.spread = out.mag_spread;
+        r.spread_valid = out.mag_spread_valid;
         if (r.valid) {
-            const nav::QsfDecision<double> d = det.push(r.psi_mag, r.psi_g, r.incl, r.mag);
+            const nav::QsfDecision<double> d = det.push(r.psi_mag, r.psi_g, r.incl, r.mag, r.spread, r.spread_valid);
             r.ready = d.ready;
             r.glrt = d.glrt;
+            r.glrt_base = cfg.mag.gradient_term ? d.glrt - d.glrt_grad : d.glrt;
+            r.glrt_grad = r.glrt_base + d.glrt_grad;
             r.qsf_stat = d.qsf_stat;
             r.iqsf_stat = d.iqsf_stat;
         } else {
@@ -160,8 +176,8 @@ std::vector<StanceRow> collect(const std::string& path, const TruthIndex* truth,
 }
 
 struct Noise {
-    double sigma_psi = 0, sigma_incl = 0, sigma_mag = 0;
-    std::size_t pairs = 0;
+    double sigma_psi = 0, sigma_incl = 0, sigma_mag = 0, sigma_grad = 0;
+    std::size_t pairs = 0, grad_pairs = 0;
     bool robust = false;
 };
 
@@ -181,7 +197,7 @@ double robust_sigma(std::vector<double> v) {
 // Per-step measurement noise from consecutive valid stances of the same recording; with labels,
 // only pairs whose both stances are labelled quasi-static.
 Noise estimate_noise(const std::vector<StanceRow>& rows, bool use_labels) {
-    std::vector<double> d, di, dm;
+    std::vector<double> d, di, dm, dg;
     for (std::size_t i = 1; i < rows.size(); ++i) {
         const StanceRow &a = rows[i - 1], &b = rows[i];
         if (a.rec != b.rec || !a.valid || !b.valid) continue;
@@ -189,24 +205,30 @@ Noise estimate_noise(const std::vector<StanceRow>& rows, bool use_labels) {
         d.push_back(nav::wrap_pi(nav::wrap_pi(b.psi_mag - b.psi_g) - nav::wrap_pi(a.psi_mag - a.psi_g)));
         di.push_back(b.incl - a.incl);
         dm.push_back(b.mag - a.mag);
+        if (a.spread_valid && b.spread_valid) dg.push_back(b.spread - a.spread);
     }
     Noise n;
     n.pairs = d.size();
+    n.grad_pairs = dg.size();
     n.robust = !use_labels;
     if (use_labels) {
         n.sigma_psi = rms(d);
         n.sigma_incl = rms(di);
         n.sigma_mag = rms(dm);
+        n.sigma_grad = rms(dg);
     } else {
         n.sigma_psi = robust_sigma(d);
         n.sigma_incl = robust_sigma(di);
         n.sigma_mag = robust_sigma(dm);
+        n.sigma_grad = robust_sigma(dg);
     }
     return n;
 }
 
 nlohmann::json noise_json(const Noise& n) {
-    return {{"sigma_psi_rad", n.sigma_psi}, {"sigma_incl_rad", n.sigma_incl}, {"sigma_mag_ut", n.sigma_mag}};
+    nlohmann::json j = {{"sigma_psi_rad", n.sigma_psi}, {"sigma_incl_rad", n.sigma_incl}, {"sigma_mag_ut", n.sigma_mag}};
+    if (n.grad_pairs > 0) j["sigma_grad_ut"] = n.sigma_grad;  // only from an array recording
+    return j;
 }
 
 struct RocPoint {
@@ -239,7 +261,8 @@ RocPoint rates(const std::vector<const StanceRow*>& s, double (*stat)(const Stan
 
 double stat_qsf(const StanceRow& r) { return r.qsf_stat; }
 double stat_iqsf(const StanceRow& r) { return r.iqsf_stat; }
-double stat_glrt(const StanceRow& r) { return r.glrt; }
+double stat_glrt(const StanceRow& r) { return r.glrt_base; }
+double stat_glrt_grad(const StanceRow& r) { return r.glrt_grad; }
 
 struct Detector {
     const char* name;
@@ -251,7 +274,8 @@ struct Detector {
 
 int run_roc(const Args& argv) {
     const cli::ParsedArgs args = cli::parse_args(
-        argv, {{"--output", true, "-o"}, {"--calib", true}, {"--config", true}, {"--window", true}, {"--pfa", true}});
+        argv, {{"--output", true, "-o"}, {"--calib", true}, {"--imu-calib", true}, {"--config", true}, {"--window", true},
+               {"--pfa", true}});
     if (args.help) {
         std::fputs(kRocHelp, stdout);
         return cli::kExitOk;
@@ -288,19 +312,22 @@ int run_roc(const Args& argv) {
     {
         std::ofstream f(dir + "/stances.csv");
         if (!f) throw std::runtime_error(dir + "/stances.csv: cannot create");
-        f << "rec,t,valid,psi_mag,psi_gyro,incl,mag,ready,glrt,qsf_stat,iqsf_stat,label,true_yaw,curved\n";
-        char buf[320];
+        f << "rec,t,valid,psi_mag,psi_gyro,incl,mag,ready,glrt,qsf_stat,iqsf_stat,label,true_yaw,curved,spread,"
+             "spread_valid,glrt_base,glrt_grad\n";
+        char buf[400];
         for (const StanceRow& r : all) {
-            std::snprintf(buf, sizeof buf, "%d,%.4f,%d,%.6f,%.6f,%.6f,%.4f,%d,%.6g,%.6g,%.6g,%d,%.6f,%d\n", r.rec, r.t_s,
-                          r.valid ? 1 : 0, r.psi_mag, r.psi_g, r.incl, r.mag, r.ready ? 1 : 0, r.glrt, r.qsf_stat,
-                          r.iqsf_stat, r.label, r.true_yaw, r.curved ? 1 : 0);
+            std::snprintf(buf, sizeof buf, "%d,%.4f,%d,%.6f,%.6f,%.6f,%.4f,%d,%.6g,%.6g,%.6g,%d,%.6f,%d,%.5f,%d,%.6g,%.6g\n",
+                          r.rec, r.t_s, r.valid ? 1 : 0, r.psi_mag, r.psi_g, r.incl, r.mag, r.ready ? 1 : 0, r.glrt,
+                          r.qsf_stat, r.iqsf_stat, r.label, r.true_yaw, r.curved ? 1 : 0, r.spread,
+                          r.spread_valid ? 1 : 0, r.glrt_base, r.glrt_grad);
             f << buf;
         }
     }
 
     const Detector dets[] = {{"qsf", stat_qsf, cfg.mag.qsf_mag_rate_ut},
                              {"iqsf", stat_iqsf, 1.0},
-                             {"proposed", stat_glrt, cfg.mag.gamma}};
+                             {"proposed", stat_glrt, cfg.mag.gamma},
+                             {"proposed_grad", stat_glrt_grad, cfg.mag.gamma}};
     std::ofstream roc(dir + "/roc.csv");
     if (!roc) throw std::runtime_error(dir + "/roc.csv: cannot create");
     roc << "detector,window,threshold,pd,pfa,pd_curved,pd_straight,n\n";
@@ -366,8 +393,10 @@ int run_roc(const Args& argv) {
     const Noise nz = estimate_noise(all, true);
     summary["noise_from_labelled_stances"] = noise_json(nz);
     summary["noise_pairs"] = nz.pairs;
-    std::fprintf(stdout, "noise (labelled quasi-static pairs, %zu): sigma_psi %.3f deg, sigma_I %.3f deg, sigma_m %.3f uT\n",
-                 nz.pairs, nz.sigma_psi / kDeg, nz.sigma_incl / kDeg, nz.sigma_mag);
+    std::fprintf(stdout,
+                 "noise (labelled quasi-static pairs, %zu): sigma_psi %.3f deg, sigma_I %.3f deg, sigma_m %.3f uT, "
+                 "sigma_grad %.4f uT (%zu pairs)\n",
+                 nz.pairs, nz.sigma_psi / kDeg, nz.sigma_incl / kDeg, nz.sigma_mag, nz.sigma_grad, nz.grad_pairs);
     std::fflush(stdout);
     std::ofstream js(dir + "/roc.json");
     js << summary.dump(2) << "\n";
@@ -379,7 +408,7 @@ int run_roc(const Args& argv) {
 
 int run_mag_noise(const Args& argv) {
     const cli::ParsedArgs args =
-        cli::parse_args(argv, {{"--output", true, "-o"}, {"--calib", true}, {"--config", true}});
+        cli::parse_args(argv, {{"--output", true, "-o"}, {"--calib", true}, {"--imu-calib", true}, {"--config", true}});
     if (args.help) {
         std::fputs(kNoiseHelp, stdout);
         return cli::kExitOk;
@@ -404,11 +433,14 @@ int run_mag_noise(const Args& argv) {
         if (!f) throw std::runtime_error(*o + ": cannot write");
     }
     std::fprintf(stdout, "sigma_psi_rad %.6g\nsigma_incl_rad %.6g\nsigma_mag_ut %.6g\n", n.sigma_psi, n.sigma_incl, n.sigma_mag);
+    if (n.grad_pairs > 0) std::fprintf(stdout, "sigma_grad_ut %.6g\n", n.sigma_grad);
     std::fflush(stdout);
+    char grad[96] = ", no magnetometer spread (not an array recording)";
+    if (n.grad_pairs > 0) std::snprintf(grad, sizeof grad, ", sigma_grad %.4f uT (%zu pairs)", n.sigma_grad, n.grad_pairs);
     std::fprintf(stderr,
-                 "insole mag-noise: %s: %zu stance pairs (%s): sigma_psi %.3f deg, sigma_I %.3f deg, sigma_m %.3f uT\n",
+                 "insole mag-noise: %s: %zu stance pairs (%s): sigma_psi %.3f deg, sigma_I %.3f deg, sigma_m %.3f uT%s\n",
                  args.positional[0].c_str(), n.pairs, labelled ? "both labelled quasi-static, RMS" : "all, robust MAD",
-                 n.sigma_psi / kDeg, n.sigma_incl / kDeg, n.sigma_mag);
+                 n.sigma_psi / kDeg, n.sigma_incl / kDeg, n.sigma_mag, grad);
     return cli::kExitOk;
 }
 

@@ -18,7 +18,8 @@ using nlohmann::json;
 static_assert(sizeof(nav::SensorNoise) == 4 * sizeof(double), "SensorNoise changed: update visit()");
 static_assert(sizeof(nav::ShoeConfig) == 9 * sizeof(double) + sizeof(double) /* bool, padded */,
               "ShoeConfig changed: update visit()");
-static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* bool, padded */ + 12 * sizeof(double),
+static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* bool, padded */ + 13 * sizeof(double) +
+                                            sizeof(double) /* gradient_term, padded */,
               "MagConfig changed: update visit()");
 static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 14 * sizeof(double) +
                                             sizeof(double) /* uint32, padded */ + sizeof(nav::MagConfig),
@@ -56,6 +57,8 @@ template <typename V> void visit(nav::MagConfig& m, V& v) {
     v.field("sigma_incl_rad", m.sigma_incl_rad);
     v.field("sigma_mag_ut", m.sigma_mag_ut);
     v.field("gamma", m.gamma);
+    v.field("gradient_term", m.gradient_term);
+    v.field("sigma_grad_ut", m.sigma_grad_ut);
     v.field("qsf_mag_rate_ut", m.qsf_mag_rate_ut);
     v.field("iqsf_heading_rate_rad", m.iqsf_heading_rate_rad);
     v.field("iqsf_gyro_rate_rad", m.iqsf_gyro_rate_rad);

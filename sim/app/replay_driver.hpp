@@ -99,6 +99,8 @@ public:
     ReplayDriver(const std::string& path, double speed)
         : reader_(path), fusion_(reader_.info().json, path), pacer_(speed) {}
     const recording::RecordingReader& reader() const { return reader_; }
+    // Per-IMU array calibration (insole-imu-calib/1) for raw recordings.
+    void set_calibration_file(std::string path) { fusion_.set_calibration_file(std::move(path)); }
     // Next sample, released at its time; false at the end (or the damage) of the recording.
     bool next(nav::ImuSample<S>& out) {
         while (reader_.next(rec_)) {

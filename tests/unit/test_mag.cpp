@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <vector>
 
 namespace nav = insole::nav;
@@ -117,6 +119,176 @@ TEST(QsfDetector, ProposedPassesTurnsIqsfDoesNot) {
     EXPECT_FALSE(r.proposed);
     d.reset();
     EXPECT_FALSE(d.push(0.0, 0.0, 1.1, 49.0).ready);
+}
+
+// The optional gradient term: (1/W) sum g_k^2/sigma_grad^2 on the step-to-step change of the
+// array's magnetometer spread; computed always, added to T only when enabled; a step without a
+// spread contributes nothing.
+TEST(QsfDetector, GradientTerm) {
+    nav::MagConfig mc;
+    mc.sigma_grad_ut = 0.1;
+    nav::QsfDetector<double> off, on;
+    off.configure(mc);
+    mc.gradient_term = true;
+    on.configure(mc);
+    const double spreads[] = {0.10, 0.10, 0.10, 0.10, 0.60};  // a gradient appears at the last step
+    nav::QsfDecision<double> a, b;
+    for (double sp : spreads) {
+        a = off.push(0.0, 0.0, 1.1, 49.0, sp, true);
+        b = on.push(0.0, 0.0, 1.1, 49.0, sp, true);
+    }
+    ASSERT_TRUE(a.ready && b.ready);
+    const double expect = (0.5 * 0.5) / (0.1 * 0.1) / 3.0;  // one change of 0.5 uT over W = 3: 8.33
+    EXPECT_NEAR(a.glrt_grad, expect, 1e-9);
+    EXPECT_NEAR(b.glrt_grad, expect, 1e-9);
+    EXPECT_NEAR(a.glrt, 0.0, 1e-12);  // disabled: T unchanged
+    EXPECT_TRUE(a.proposed);
+    EXPECT_NEAR(b.glrt, expect, 1e-9);
+    EXPECT_FALSE(b.proposed);  // 8.33 > gamma 7.5
+    // Without a spread (single-IMU recording) the term is 0 and the test passes.
+    nav::QsfDetector<double> none;
+    none.configure(mc);
+    for (double sp : spreads) b = none.push(0.0, 0.0, 1.1, 49.0, sp, false);
+    EXPECT_EQ(b.glrt_grad, 0.0);
+    EXPECT_TRUE(b.proposed);
+}
+
+// The stance spread is that of the stance-mean fields: per-IMU deviations averaged first, so
+// zero-mean noise averages out; a changing set of magnetometers or fewer than 3 is invalid.
+template <typename S> void check_stance_spread() {
+    nav::StanceMagAccumulator<S> acc;
+    acc.reset();
+    nav::ImuSample<S> in;
+    in.mag_valid = true;
+    in.mag = nav::Vec3<S>(S(20), S(0), S(45));
+    in.mag_mask = 0x0F;  // IMUs 0-3
+    const S offs[4] = {S(0.3), S(-0.3), S(0.1), S(-0.1)};  // x deviations (a gradient along x)
+    for (int k = 0; k < 40; ++k) {
+        const S noise = (k % 2 == 0) ? S(0.5) : S(-0.5);
+        for (int i = 0; i < 4; ++i) in.mag_dev[i] = nav::Vec3<S>(offs[i] + noise, -noise, S(0));
+        acc.add(in);
+    }
+    ASSERT_TRUE(acc.spread_valid());
+    EXPECT_NEAR(static_cast<double>(acc.spread()), std::sqrt((0.09 + 0.09 + 0.01 + 0.01) / 4.0), 1e-5);
+    in.mag_mask = 0x07;  // IMU 3 dropped mid-stance
+    acc.add(in);
+    EXPECT_FALSE(acc.spread_valid());
+    EXPECT_EQ(acc.spread(), S(0));
+    acc.reset();
+    in.mag_mask = 0x03;  // two magnetometers: no spread
+    acc.add(in);
+    EXPECT_FALSE(acc.spread_valid());
+}
+TEST(StanceMagAccumulator, SpreadOfStanceMeans) {
+    check_stance_spread<float>();
+    check_stance_spread<double>();
+}
+
+// ArrayFusion emits each used magnetometer's deviation from the fused mean (before the relative
+// offsets have learned anything, the deviations are the raw differences), none between samples.
+template <typename S> void check_fusion_deviations() {
+    nav::ArrayFusionConfig<S> cfg;  // identity mounting, ASA 128
+    nav::ArrayFusion<S> fusion(cfg);
+    nav::RawArrayFrame f;
+    for (int i = 0; i < nav::kArrayImuCount; ++i) {
+        f.imu_status[i] = nav::kImuAlive;
+        f.accel_lsb[i][2] = -2048;
+    }
+    // IMUs 0-3 fresh: AK counts [100 + 10 i, 200, 300] -> AK uT x = 15 + 1.5 i -> body y.
+    for (int i = 0; i < 4; ++i) {
+        f.mag_lsb[i][0] = static_cast<std::int16_t>(100 + 10 * i);
+        f.mag_lsb[i][1] = 200;
+        f.mag_lsb[i][2] = 300;
+        f.mag_status[i] = nav::kMagFresh;
+    }
+    nav::ImuSample<S> out;
+    ASSERT_TRUE(fusion.fuse(f, out));
+    ASSERT_TRUE(out.mag_valid);
+    EXPECT_EQ(out.mag_mask, 0x0F);
+    const double tol = sizeof(S) == 4 ? 1e-4 : 1e-9;
+    for (int i = 0; i < 4; ++i) {
+        EXPECT_NEAR(static_cast<double>(out.mag_dev[i].y()), 1.5 * (i - 1.5), tol) << "IMU " << i;
+        EXPECT_NEAR(static_cast<double>(out.mag_dev[i].x()), 0.0, tol);
+        EXPECT_NEAR(static_cast<double>(out.mag_dev[i].z()), 0.0, tol);
+    }
+    // No fresh magnetometer: no deviations.
+    for (int i = 0; i < 4; ++i) f.mag_status[i] = 0;
+    ASSERT_TRUE(fusion.fuse(f, out));
+    EXPECT_FALSE(out.mag_valid);
+    EXPECT_EQ(out.mag_mask, 0);
+}
+TEST(ArrayFusionMag, DeviationsFromTheMean) {
+    check_fusion_deviations<float>();
+    check_fusion_deviations<double>();
+}
+
+// A non-finite spread: with the term enabled the proposed test fails (T is NaN), QSF and iQSF
+// (which do not use it) decide as before; disabled, nothing changes. The accumulator never
+// reports a non-finite spread as valid.
+TEST(QsfDetector, GradientTermNaN) {
+    nav::MagConfig mc;
+    nav::QsfDetector<double> off, on, ref;
+    off.configure(mc);
+    ref.configure(mc);
+    mc.gradient_term = true;
+    on.configure(mc);
+    nav::QsfDecision<double> a, b, r;
+    for (int k = 0; k < 5; ++k) {
+        const double sp = k == 4 ? std::nan("") : 0.1;
+        a = off.push(0.0, 0.0, 1.1, 49.0, sp, true);
+        b = on.push(0.0, 0.0, 1.1, 49.0, sp, true);
+        r = ref.push(0.0, 0.0, 1.1, 49.0);
+    }
+    ASSERT_TRUE(a.ready && b.ready);
+    EXPECT_TRUE(std::isnan(b.glrt));
+    EXPECT_FALSE(b.proposed);
+    EXPECT_TRUE(b.qsf);
+    EXPECT_TRUE(b.iqsf);
+    EXPECT_EQ(a.glrt, r.glrt);
+    EXPECT_TRUE(a.proposed);
+    EXPECT_TRUE(a.qsf && a.iqsf);
+
+    nav::StanceMagAccumulator<double> acc;
+    acc.reset();
+    nav::ImuSample<double> in;
+    in.mag_valid = true;
+    in.mag = nav::Vec3<double>(20.0, 0.0, 45.0);
+    in.mag_mask = 0x07;
+    for (int i = 0; i < 3; ++i) in.mag_dev[i] = nav::Vec3<double>(0.1 * i, 0.0, 0.0);
+    in.mag_dev[1].z() = std::numeric_limits<double>::infinity();
+    acc.add(in);
+    EXPECT_FALSE(acc.spread_valid());
+    EXPECT_EQ(acc.spread(), 0.0);
+}
+
+// Disabled (the default), T is bit-for-bit the three-term statistic whatever the spreads and
+// sigma_grad: the same as a detector never given a spread, and the hand-computed sum.
+TEST(QsfDetector, GradientTermOffLeavesTUnchanged) {
+    nav::MagConfig mc;
+    ASSERT_FALSE(mc.gradient_term);
+    nav::QsfDetector<double> plain, fed;
+    plain.configure(mc);
+    mc.sigma_grad_ut = 1e-6;
+    fed.configure(mc);
+    std::vector<double> psi, incl, mag;
+    for (int k = 0; k < 12; ++k) {
+        psi.push_back(0.01 * std::sin(1.3 * k));
+        incl.push_back(1.1 + 0.003 * std::cos(0.7 * k));
+        mag.push_back(49.0 + 0.2 * std::sin(2.1 * k));
+        const nav::QsfDecision<double> p = plain.push(psi.back(), 0.0, incl.back(), mag.back());
+        const nav::QsfDecision<double> f = fed.push(psi.back(), 0.0, incl.back(), mag.back(), 0.3 * k, true);
+        ASSERT_EQ(p.ready, f.ready);
+        EXPECT_EQ(std::memcmp(&p.glrt, &f.glrt, sizeof(double)), 0) << "step " << k;
+        EXPECT_EQ(p.proposed, f.proposed);
+        if (!p.ready) continue;
+        EXPECT_GT(f.glrt_grad, 1e9);  // the term is computed (and huge), just not added
+        double t = 0.0;
+        for (int j = k - 2; j <= k; ++j) {
+            const double d = psi[j] - psi[j - 1], di = incl[j] - incl[j - 1], dm = mag[j] - mag[j - 1];
+            t += d * d / (1.0 * kDeg * 1.0 * kDeg) + di * di / (0.4 * kDeg * 0.4 * kDeg) + dm * dm / (0.25 * 0.25);
+        }
+        EXPECT_NEAR(p.glrt, t / 3.0, 1e-9 * (1.0 + t));
+    }
 }
 
 // The statistics behind the decisions (what `insole roc` sweeps) agree with the decisions.

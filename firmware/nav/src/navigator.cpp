@@ -202,7 +202,10 @@ template <typename S> void Navigator<S>::finish_stance(NavOutput<S>& out) {
     }
     out.mag_valid = true;
     ++health_.mag_stances;
-    const QsfDecision<S> d = qsf_.push(f.heading, gyro_heading_, f.inclination, f.magnitude);
+    out.mag_spread = mag_acc_.spread();
+    out.mag_spread_valid = mag_acc_.spread_valid();
+    const QsfDecision<S> d =
+        qsf_.push(f.heading, gyro_heading_, f.inclination, f.magnitude, out.mag_spread, out.mag_spread_valid);
     out.mag_glrt = d.glrt;
     out.det_qsf = d.qsf;
     out.det_iqsf = d.iqsf;

@@ -238,7 +238,7 @@ public:
         const int nf = combine(fv, accel_ok, nullptr, accel_gate_, rc_.gate_rel, accel_track_, counters_.accel_gated,
                                usage_.accel_mask, f, accel_rel_, accel_learned_, still && w.norm() < rc_.still_rate_rad_s);
         Vec3<S> m;
-        const int nm = fuse_mag(in, m);
+        const int nm = fuse_mag(in, m, out);
         update_health(hard);
         if (nw > 0) {
             prev_w_ = w;
@@ -345,9 +345,11 @@ private:
     // `fault` (null: every non-candidate) marks the non-candidates whose gate state is reset; the
     // others (a magnetometer without a fresh sample this frame) keep it.
     // `off`/`learned` are the sensor's relative offsets and their update counts; `learn` updates them.
+    // `dev` (may be null): each used sample's deviation from `mean`, before this frame's offset
+    // update.
     int combine(const Vec3<S>* raw_v, const bool* ok, const bool* fault, const S* gate_abs, S gate_rel, Track* track,
                 std::uint32_t* gated, std::uint8_t& used_mask, Vec3<S>& mean, Vec3<S>* off, std::uint32_t* learned,
-                bool learn) {
+                bool learn, Vec3<S>* dev = nullptr) {
         Vec3<S> v[kArrayImuCount];
         for (int i = 0; i < kArrayImuCount; ++i)
             if (ok[i]) v[i] = raw_v[i] - off[i];
@@ -397,6 +399,9 @@ private:
         }
         if (n > 0) {
             mean /= static_cast<S>(n);
+            if (dev != nullptr)
+                for (int i = 0; i < kArrayImuCount; ++i)
+                    dev[i] = (used_mask & (1u << i)) != 0 ? Vec3<S>(v[i] - mean) : Vec3<S>::Zero();
             if (learn && rc_.enabled && rc_.learn_offsets && n >= 3) {
                 for (int i = 0; i < kArrayImuCount; ++i) {
                     if ((used_mask & (1u << i)) == 0) continue;
@@ -411,7 +416,10 @@ private:
         return n;
     }
 
-    int fuse_mag(const RawArrayFrame& in, Vec3<S>& mean) {
+    // Also sets out.mag_mask / out.mag_dev (cleared between fresh samples).
+    int fuse_mag(const RawArrayFrame& in, Vec3<S>& mean, ImuSample<S>& out) {
+        static_assert(kArrayImuCount <= kMagArrayMax, "ImuSample::mag_dev too small");
+        out.mag_mask = 0;
         Vec3<S> mv[kArrayImuCount];
         bool ok[kArrayImuCount] = {};
         bool any_fresh = false;
@@ -460,7 +468,8 @@ private:
         S gates[kArrayImuCount];
         for (int i = 0; i < kArrayImuCount; ++i) gates[i] = rc_.mag_gate_ut;
         const int n = combine(mv, ok, mag_fault_, gates, S(0), mag_track_, counters_.mag_gated, usage_.mag_mask, mean,
-                              mag_rel_, mag_learned_, true);
+                              mag_rel_, mag_learned_, true, out.mag_dev);
+        out.mag_mask = n > 0 ? usage_.mag_mask : std::uint8_t{0};
         for (int i = 0; i < kArrayImuCount; ++i)
             if (ok[i] && mag_track_[i].excluded) mag_fault_[i] = true;
         return n;

@@ -53,6 +53,12 @@ struct MagConfig {
     double sigma_incl_rad = 0.4 * 3.14159265358979323846 / 180.0;
     double sigma_mag_ut = 0.25;
     double gamma = 7.5;
+    // Optional fourth GLRT term (ALGORITHMS.md section 5, extension): g_k, the step-to-step change
+    // of the RMS spread of the eight calibrated magnetometers (uT), a direct measure of the change
+    // of the field gradient across the array; T += (1/W) sum g_k^2 / sigma_grad^2. A step without
+    // a spread (fewer than 3 magnetometers, a single-IMU recording) contributes 0.
+    bool gradient_term = false;
+    double sigma_grad_ut = 0.1;
     // QSF / iQSF thresholds (per-step rates).
     double qsf_mag_rate_ut = 1.0;
     double iqsf_heading_rate_rad = 2.0 * 3.14159265358979323846 / 180.0;

@@ -119,6 +119,9 @@ public:
     void reset() {
         mag_sum_.setZero();
         acc_sum_.setZero();
+        for (int i = 0; i < kMagArrayMax; ++i) dev_sum_[i].setZero();
+        mask_ = 0;
+        mask_steady_ = true;
         mag_n_ = 0;
         acc_n_ = 0;
     }
@@ -130,15 +133,50 @@ public:
         if (!isfinite(in.mag.x()) || !isfinite(in.mag.y()) || !isfinite(in.mag.z())) return;
         mag_sum_ += in.mag;
         ++mag_n_;
+        if (mag_n_ == 1) mask_ = in.mag_mask;
+        if (in.mag_mask != mask_) mask_steady_ = false;  // the set changed: deviations not comparable
+        for (int i = 0; i < kMagArrayMax; ++i)
+            if ((in.mag_mask & (1u << i)) != 0) dev_sum_[i] += in.mag_dev[i];
     }
     std::uint32_t mag_samples() const { return mag_n_; }
     std::uint32_t samples() const { return acc_n_; }
     Vec3<S> mean_mag() const { return mag_n_ ? Vec3<S>(mag_sum_ / S(mag_n_)) : Vec3<S>::Zero(); }
     Vec3<S> mean_accel() const { return acc_n_ ? Vec3<S>(acc_sum_ / S(acc_n_)) : Vec3<S>::Zero(); }
+    // Spread of the stance-mean fields of the array's magnetometers: sqrt((1/n) sum_i |mean d_i|^2),
+    // uT (d_i: ImuSample::mag_dev). Sensor noise averages down by sqrt(samples); a field gradient G
+    // adds |G (r_i - r_mean)|. Valid when the same >= 3 magnetometers were used all stance long.
+    bool spread_valid() const {
+        int n = 0;
+        for (int i = 0; i < kMagArrayMax; ++i)
+            if ((mask_ & (1u << i)) != 0) ++n;
+        if (!(mag_n_ > 0 && mask_steady_ && n >= 3)) return false;
+        using std::isfinite;
+        return isfinite(raw_spread());
+    }
+    // 0 when !spread_valid() (including a non-finite deviation).
+    S spread() const {
+        if (!spread_valid()) return S(0);
+        return raw_spread();
+    }
 
 private:
+    S raw_spread() const {
+        using std::sqrt;
+        S ss = S(0);
+        int n = 0;
+        for (int i = 0; i < kMagArrayMax; ++i)
+            if ((mask_ & (1u << i)) != 0) {
+                ss += (dev_sum_[i] / S(mag_n_)).squaredNorm();
+                ++n;
+            }
+        return n > 0 ? S(sqrt(ss / S(n))) : S(0);
+    }
+
     Vec3<S> mag_sum_ = Vec3<S>::Zero();
     Vec3<S> acc_sum_ = Vec3<S>::Zero();
+    Vec3<S> dev_sum_[kMagArrayMax] = {};
+    std::uint8_t mask_ = 0;
+    bool mask_steady_ = true;
     std::uint32_t mag_n_ = 0;
     std::uint32_t acc_n_ = 0;
 };

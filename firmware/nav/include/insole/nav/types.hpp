@@ -10,6 +10,7 @@
 namespace insole::nav {
 
 template <typename S> using Vec3 = Eigen::Matrix<S, 3, 1>;
+inline constexpr int kMagArrayMax = 8;  // magnetometers an ImuSample can carry deviations of
 template <typename S> using Mat3 = Eigen::Matrix<S, 3, 3>;
 template <typename S> using Quat = Eigen::Quaternion<S>;
 
@@ -21,6 +22,12 @@ template <typename S> struct ImuSample {
     Vec3<S> gyro = Vec3<S>::Zero();   // angular rate, rad/s
     Vec3<S> mag = Vec3<S>::Zero();    // magnetic field, uT (valid only when mag_valid)
     bool mag_valid = false;           // a fresh magnetometer sample arrived with this frame
+    // Array fusion: deviation of each magnetometer averaged into `mag` from that mean (uT, body
+    // frame, minus its learned offset to the array mean), bit i of `mag_mask` = IMU i used. The
+    // stance mean of these deviations gives the spread of the stance-mean fields across the ~2.4 cm
+    // array, a direct measure of the local field gradient (StanceMagAccumulator::spread()).
+    std::uint8_t mag_mask = 0;
+    Vec3<S> mag_dev[kMagArrayMax] = {};
     std::uint8_t imu_excluded = 0;    // array fusion: bit i = IMU i excluded (ArrayFusion::health() says why)
 };
 
@@ -91,6 +98,8 @@ template <typename S> struct NavOutput {
     Vec3<S> mag_levelled = Vec3<S>::Zero();   // calibrated levelled field, uT
     S mag_heading = S(0), mag_inclination = S(0), mag_magnitude = S(0), ins_heading = S(0), gyro_heading = S(0);
     S mag_glrt = S(0);                        // proposed statistic (0 while the window fills)
+    S mag_spread = S(0);                      // stance RMS spread of the array's magnetometers, uT
+    bool mag_spread_valid = false;            // every fresh sample of the stance had >= 3 of them
     bool mag_valid = false;                   // features valid (enough samples, plausible |m|)
     bool det_qsf = false, det_iqsf = false, det_proposed = false;  // each detector's decision
     S heading_innovation = S(0);              // z = wrap(psi_mag - psi_ins) when tested
