@@ -35,7 +35,10 @@ on a loaded machine they are low; re-run on an idle one.
 
 struct Timing {
     double median_ns = 0.0, min_ns = 0.0, max_ns = 0.0;
+    double cpu_median_ns = 0.0;  // per second of this thread's CPU time, which other load barely changes
 };
+
+double thread_cpu_s();
 
 volatile double g_sink = 0.0;  // keeps the optimiser from discarding the runs
 
@@ -43,19 +46,23 @@ template <typename S> Timing time_navigator(const std::vector<synth::WalkSample>
     std::vector<nav::ImuSample<S>> input;
     input.reserve(walk.size());
     for (const auto& w : walk) input.push_back(to_nav_sample<S>(w.imu));
-    std::vector<double> ns;
+    std::vector<double> ns, cpu;
     for (std::uint64_t r = 0; r < reps; ++r) {
         auto navigator = std::make_unique<nav::Navigator<S>>(nav::NavConfig{}, rate_hz);
         nav::NavOutput<S> out;
+        const double c0 = thread_cpu_s();
         const auto t0 = std::chrono::steady_clock::now();
         for (const auto& s : input) navigator->process(s, out);
         const auto t1 = std::chrono::steady_clock::now();
+        cpu.push_back((thread_cpu_s() - c0) * 1e9 / static_cast<double>(input.size()));
         g_sink = g_sink + static_cast<double>(out.pos.x());
         ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(input.size()));
     }
     std::sort(ns.begin(), ns.end());
+    std::sort(cpu.begin(), cpu.end());
     const std::size_t n = ns.size();
-    return {n % 2 ? ns[n / 2] : 0.5 * (ns[n / 2 - 1] + ns[n / 2]), ns.front(), ns.back()};
+    return {n % 2 ? ns[n / 2] : 0.5 * (ns[n / 2 - 1] + ns[n / 2]), ns.front(), ns.back(),
+            n % 2 ? cpu[n / 2] : 0.5 * (cpu[n / 2 - 1] + cpu[n / 2])};
 }
 
 double median_of(std::vector<double> v) {
@@ -76,22 +83,28 @@ struct Rate {
     double wall = 0.0, cpu = 0.0;  // frames per wall-clock second, per second of this thread's CPU time
 };
 
+// The whole pipeline once with navigator type N (the dense one is the benchmark's reference).
+template <typename N> std::uint64_t navigate_once(const std::vector<std::uint8_t>& bytes) {
+    recording::RecordingReader probe(bytes.data(), bytes.size(), "bench");
+    auto navigator = std::make_unique<N>(nav::NavConfig{}, probe.info().nominal_rate_hz);
+    recording::ReadReport report;
+    double sink = 0.0;
+    const std::uint64_t frames =
+        run_pipeline(bytes, "bench", *navigator, 0, report,
+                     [&sink](const auto& o) { sink += static_cast<double>(o.pos.x()); })
+            .frames;
+    g_sink = g_sink + sink;
+    return frames;
+}
+
 // One pass of the pipeline over the in-memory recording up to `stage`.
 template <typename S> Rate pipeline_once(const std::vector<std::uint8_t>& bytes, Stage stage, bool dense) {
     const double c0 = thread_cpu_s();
     const auto t0 = std::chrono::steady_clock::now();
     std::uint64_t frames = 0;
     if (stage == Stage::Navigate) {
-        nav::NavConfig cfg;
-        cfg.dense_covariance_predict = dense;
-        recording::RecordingReader probe(bytes.data(), bytes.size(), "bench");
-        auto navigator = std::make_unique<nav::Navigator<S>>(cfg, probe.info().nominal_rate_hz);
-        recording::ReadReport report;
-        double sink = 0.0;
-        frames = run_pipeline<S>(bytes, "bench", *navigator, 0, report,
-                                 [&sink](const nav::NavOutput<S>& o) { sink += static_cast<double>(o.pos.x()); })
-                     .frames;
-        g_sink = g_sink + sink;
+        frames = dense ? navigate_once<nav::Navigator<S, nav::CovariancePredict::Dense>>(bytes)
+                       : navigate_once<nav::Navigator<S>>(bytes);
     } else {
         recording::RecordingReader reader(bytes.data(), bytes.size(), "bench");
         RawFusion<S> fusion(reader.info().json, "bench");
@@ -148,8 +161,10 @@ int run_bench(const Args& argv) {
 
     std::printf("navigator on a synthetic walk: %zu samples at %.0f Hz, %llu runs each\n", walk.size(), p.rate_hz,
                 static_cast<unsigned long long>(reps));
-    std::printf("  %-6s  median %8.1f ns/sample  (min %.1f, max %.1f)\n", "float", f.median_ns, f.min_ns, f.max_ns);
-    std::printf("  %-6s  median %8.1f ns/sample  (min %.1f, max %.1f)\n", "double", d.median_ns, d.min_ns, d.max_ns);
+    std::printf("  %-6s  median %8.1f ns/sample  (min %.1f, max %.1f; CPU time %.1f)\n", "float", f.median_ns, f.min_ns,
+                f.max_ns, f.cpu_median_ns);
+    std::printf("  %-6s  median %8.1f ns/sample  (min %.1f, max %.1f; CPU time %.1f)\n", "double", d.median_ns, d.min_ns,
+                d.max_ns, d.cpu_median_ns);
 
     // Full pipeline on a raw 8-IMU recording held in memory.
     const std::string scenario_name = args.value("--scenario").value_or("straight");

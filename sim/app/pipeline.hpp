@@ -39,8 +39,8 @@ struct PipelineCounts {
 // Runs every record of the in-memory recording through fusion and `navigator`, timestamps
 // shifted by `t_offset_us` (so chunks of a soak continue one clock), calling on_output(out)
 // for each accepted sample. Returns the counts; the reader's report is left in `report`.
-template <typename S, typename OnOutput>
-PipelineCounts run_pipeline(const std::vector<std::uint8_t>& bytes, const std::string& name, nav::Navigator<S>& navigator,
+template <typename S, nav::CovariancePredict Policy, typename OnOutput>
+PipelineCounts run_pipeline(const std::vector<std::uint8_t>& bytes, const std::string& name, nav::Navigator<S, Policy>& navigator,
                             std::int64_t t_offset_us, recording::ReadReport& report, OnOutput&& on_output) {
     recording::RecordingReader reader(bytes.data(), bytes.size(), name);
     RawFusion<S> fusion(reader.info().json, name);

@@ -40,15 +40,26 @@ std::uint32_t can_health(const insole::nav::HealthCounters& h, int signal) {
 TEST(CovarianceHealth, AsymmetryIsForcedSymmetricAndCounted) {
     ErrorStateEkf<double> ekf;
     ekf.init(NavConfig{});
-    ekf.P_mutable()(0, 6) += 1e-6;  // a round-off-like asymmetry
     const Eigen::Matrix3d C = Eigen::Matrix3d::Identity();
     const Eigen::Vector3d a_n(0.0, 0.0, -9.8);
-    for (int i = 0; i < 32; ++i) ekf.predict(C, a_n, 0.0025);  // the periodic symmetrization
+    for (int i = 0; i < 5; ++i) ekf.predict(C, a_n, 0.0025);
+    EXPECT_EQ(ekf.counters().forced_symmetry, 0u);
+    ekf.P_mutable()(0, 6) += 1e-6;  // an outside write that leaves P asymmetric
+    ekf.predict(C, a_n, 0.0025);    // checked at the next predict
     EXPECT_EQ(ekf.counters().forced_symmetry, 1u);
     EXPECT_EQ((ekf.P() - ekf.P().transpose()).cwiseAbs().maxCoeff(), 0.0);
-    for (int i = 0; i < 32; ++i) ekf.predict(C, a_n, 0.0025);
-    // Block-sparse predicts of a symmetric P stay symmetric to the bit here, so no new event.
-    EXPECT_LE(ekf.counters().forced_symmetry, 2u);
+    ekf.P_mutable()(insole::nav::State::ba.idx + 2, insole::nav::State::bg.idx) += 1e-9;  // the block predict leaves alone
+    insole::nav::VecN<double> dx;
+    EXPECT_EQ(ekf.zupt(Eigen::Vector3d(0.01, 0.0, 0.0), 0.01, dx), insole::nav::UpdateStatus::Applied);
+    EXPECT_EQ(ekf.counters().forced_symmetry, 2u);  // ... or at the next update
+    EXPECT_EQ((ekf.P() - ekf.P().transpose()).cwiseAbs().maxCoeff(), 0.0);
+    // The filter's own predicts, updates and clamps keep P symmetric to the bit: no new event.
+    for (int i = 0; i < 400; ++i) {
+        ekf.predict(C, Eigen::Vector3d(0.3 * (i % 7), -0.2 * (i % 5), -9.8), 0.0025);
+        if (i % 4 == 0) ekf.zupt(Eigen::Vector3d(0.001 * (i % 3), 0.0, 0.0), 0.01, dx);
+        ASSERT_EQ((ekf.P() - ekf.P().transpose()).cwiseAbs().maxCoeff(), 0.0) << "sample " << i;
+    }
+    EXPECT_EQ(ekf.counters().forced_symmetry, 2u);
 }
 
 TEST(CovarianceHealth, FloorAndCeilingReachLcmAndCan) {

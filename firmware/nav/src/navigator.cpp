@@ -11,8 +11,8 @@ template <typename S> bool finite3(const Vec3<S>& v) {
 }
 }  // namespace
 
-template <typename S>
-Navigator<S>::Navigator(const NavConfig& cfg, double nominal_rate_hz) : cfg_(cfg) {
+template <typename S, CovariancePredict Pol>
+Navigator<S, Pol>::Navigator(const NavConfig& cfg, double nominal_rate_hz) : cfg_(cfg) {
     const double rate = nominal_rate_hz > 0.0 ? nominal_rate_hz : 400.0;
     g_n_ = Vec3<S>(S(0), S(0), S(cfg.gravity_m_s2));
     nominal_dt_ = S(1.0 / rate);
@@ -28,7 +28,7 @@ Navigator<S>::Navigator(const NavConfig& cfg, double nominal_rate_hz) : cfg_(cfg
     aid_ = cfg.mag.method <= 3u ? static_cast<HeadingAid>(cfg.mag.method) : HeadingAid::None;
 }
 
-template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutput<S>& out) {
+template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::process(const ImuSample<S>& in, NavOutput<S>& out) {
     if (!finite3(in.accel) || !finite3(in.gyro)) {
         ++health_.nonfinite_inputs_dropped;
         return false;
@@ -109,7 +109,7 @@ template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutp
             const S sigma = S(cfg_.zupt_sigma_m_s) *
                             (S(1) + S(cfg_.zupt_sigma_gain) * shoe_.statistic() / shoe_.threshold());
             if (ekf_.zupt(x_.v, sigma, dx) == UpdateStatus::Applied) {
-                ErrorStateEkf<S>::inject(x_, dx);
+                ErrorStateEkf<S, Pol>::inject(x_, dx);
                 ++health_.zupt_updates;
             }
         }
@@ -158,7 +158,7 @@ template <typename S> bool Navigator<S>::process(const ImuSample<S>& in, NavOutp
     return true;
 }
 
-template <typename S> void Navigator<S>::finish_stance(NavOutput<S>& out) {
+template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::finish_stance(NavOutput<S>& out) {
     const MagConfig& mc = cfg_.mag;
     if (mag_acc_.mag_samples() < (mc.min_samples < 1u ? 1u : mc.min_samples)) {
         // A real step's stance without magnetic data (dead or absent magnetometer) breaks the
@@ -221,21 +221,21 @@ template <typename S> void Navigator<S>::finish_stance(NavOutput<S>& out) {
     const S z = wrap_pi(f.heading - ins_yaw);
     const S r = S(mc.heading_sigma_rad * mc.heading_sigma_rad);
     out.heading_innovation = z;
-    const S innov_var = (h * ekf_.P() * h.transpose())(0, 0) + r;
+    const S innov_var = h.lazyProduct(ekf_.P()).dot(h) + r;  // lazy: no GEMV heap fallback
     if (!(z * z <= S(mc.gate_chi2) * innov_var)) {
         ++health_.heading_rejected_gate;
         return;
     }
     VecN<S> dx;
     if (ekf_.update_scalar(h, z, r, dx) == UpdateStatus::Applied) {
-        ErrorStateEkf<S>::inject(x_, dx);
+        ErrorStateEkf<S, Pol>::inject(x_, dx);
         ++health_.heading_updates;
         out.qsf = true;
         yaw_after_stance_ = euler_from_dcm(x_.C).z();
     }
 }
 
-template <typename S> void Navigator<S>::start_navigation() {
+template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::start_navigation() {
     const Vec3<S> f = align_f_sum_ / S(align_n_);
     using detmath::atan2;
     using std::sqrt;
@@ -251,7 +251,7 @@ template <typename S> void Navigator<S>::start_navigation() {
     mode_ = NavMode::Navigating;
 }
 
-template <typename S> void Navigator<S>::fill_output(const ImuSample<S>& in, NavOutput<S>& out) {
+template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::fill_output(const ImuSample<S>& in, NavOutput<S>& out) {
     out.t_us = in.t_us;
     out.mode = mode_;
     out.pos = x_.p;
@@ -267,5 +267,8 @@ template <typename S> void Navigator<S>::fill_output(const ImuSample<S>& in, Nav
 
 template class Navigator<float>;
 template class Navigator<double>;
+// The benchmark's dense-predict reference; images that do not use it drop it (--gc-sections).
+template class Navigator<float, CovariancePredict::Dense>;
+template class Navigator<double, CovariancePredict::Dense>;
 
 }  // namespace insole::nav

@@ -15,6 +15,8 @@ template class ArrayFusion<float>;
 template class ArrayFusion<double>;
 template class ErrorStateEkf<float>;
 template class ErrorStateEkf<double>;
+template class ErrorStateEkf<float, CovariancePredict::Dense>;
+template class ErrorStateEkf<double, CovariancePredict::Dense>;
 template class StanceMagAccumulator<float>;
 template class StanceMagAccumulator<double>;
 template class QsfDetector<float>;

@@ -85,9 +85,6 @@ struct NavConfig {
     double step_min_swing_s = 0.15;        // a stance after a shorter swing is not a new step
     double max_dt_s = 0.1;                 // a larger gap is counted; its sample spans one nominal dt, P grows over the gap
     std::uint32_t reorthonormalize_every = 256;
-    // Benchmark reference only (insole bench): the covariance predict as the naive dense
-    // P = F P F^T + Q with a full 15x15 F instead of the block-sparse in-place one.
-    bool dense_covariance_predict = false;
     MagConfig mag{};
 };
 

@@ -35,7 +35,11 @@ struct CovarianceCounters {
     std::uint32_t rejected_singular = 0;
     std::uint32_t clamped_floor = 0;
     std::uint32_t clamped_ceiling = 0;
-    std::uint32_t forced_symmetry = 0;  // symmetrizations that found P asymmetric and fixed it
+    // Checks that found P asymmetric and forced it symmetric. predict, the updates and the clamps
+    // keep P exactly symmetric (upper triangle computed, lower mirrored), so this counts only
+    // asymmetry written from outside through P_mutable() (checked at the next predict, update or
+    // step start). The CovariancePredict::Dense reference also counts its own round-off.
+    std::uint32_t forced_symmetry = 0;
 };
 
 // Per-group variance limits (PX4-style covariance health).
@@ -44,7 +48,11 @@ template <typename S> struct VarianceLimits {
     S ceiling[5];
 };
 
-template <typename S> class ErrorStateEkf {
+// How ErrorStateEkf::predict propagates P: block-sparse in place (every product build), or the
+// naive dense F P F^T (the benchmark's reference, insole bench), fixed at compile time.
+enum class CovariancePredict : std::uint8_t { Structured = 0, Dense = 1 };
+
+template <typename S, CovariancePredict Policy = CovariancePredict::Structured> class ErrorStateEkf {
 public:
     void init(const NavConfig& cfg) {
         P_.setZero();
@@ -60,7 +68,7 @@ public:
         q_bg_rw_ = S(n.gyro_bias_rw_rad_s2 * n.gyro_bias_rw_rad_s2);
         q_ba_rw_ = S(n.accel_bias_rw_m_s3 * n.accel_bias_rw_m_s3);
         counters_ = CovarianceCounters{};
-        dense_predict_ = cfg.dense_covariance_predict;
+        outside_write_ = false;
         X_.setZero();
         S0_.setZero();
     }
@@ -83,6 +91,7 @@ public:
 
     // Snapshot at a step start (the stance onset): X = P G_0^T, S_0 = G_0 P G_0^T.
     void start_step(const Mat3<S>& C) {
+        if (outside_write_) symmetrize();
         const Eigen::Matrix<S, 1, 3> h = yaw_row(C);
         X_ = select_step<State::size>(P_, h).transpose();
         S0_ = select_step<StepState::size>(X_, h);
@@ -155,37 +164,55 @@ public:
         return q;
     }
 
-    // P <- F P F^T + Q, exploiting F = I + sparse blocks, in place (no 15x15 temporary).
-    // Row blocks first (F P), then column blocks ((F P) F^T); within each pass the order
-    // pos, vel, att reads every source block before it is overwritten.
+    // P <- F P F^T + Q: the block-sparse predict, or with CovariancePredict::Dense (the
+    // benchmark's reference type) the dense one; chosen at compile time, no branch per sample.
     void predict(const Mat3<S>& C, const Vec3<S>& a_n, S dt) {
-        if (dense_predict_) {  // the benchmark's reference build; one well-predicted branch
+        if constexpr (Policy == CovariancePredict::Dense) {
             predict_dense(C, a_n, dt);
-            return;
+        } else {
+            predict_structured(C, a_n, dt);
         }
-        const Mat3<S> B = -C * dt;             // eps<-dbg and dv<-dba
-        const Mat3<S> A = -skew(a_n) * dt;     // dv<-eps
+    }
+
+    // F = I + sparse blocks, in place (no 15x15 temporary). Rows first (M = F P), column by
+    // column; then the columns of M F^T on the upper triangle only, mirrored, so P leaves every
+    // predict exactly symmetric. Within each pass the order pos, vel, att reads every source
+    // block before it is overwritten. A = -[a_n x] dt is applied as the skew matrix it is.
+    void predict_structured(const Mat3<S>& C, const Vec3<S>& a_n, S dt) {
+        // Only a write through P_mutable() can make P asymmetric; the first pass reads whole
+        // columns, the second the upper triangle, so an asymmetric input is averaged first.
+        if (outside_write_) symmetrize();
+        static_assert(State::att.idx < State::vel.idx && State::pos.idx < State::vel.idx &&
+                          State::bg.idx > State::vel.idx && State::ba.idx > State::vel.idx,
+                      "the mirror below takes att, pos, vel as the first nine states");
+        const Mat3<S> B = -C * dt;  // eps<-dbg and dv<-dba
+        const Vec3<S> ad = a_n * dt;
         const int p = State::pos.idx, v = State::vel.idx, e = State::att.idx,
                   g = State::bg.idx, a = State::ba.idx;
-        // lazyProduct: these 3x3-by-3x15 products are far too small for Eigen's blocked GEMM.
-        P_.template middleRows<3>(p) += dt * P_.template middleRows<3>(v);
-        P_.template middleRows<3>(v) += A.lazyProduct(P_.template middleRows<3>(e)) +
-                                        B.lazyProduct(P_.template middleRows<3>(a));
-        P_.template middleRows<3>(e) += B.lazyProduct(P_.template middleRows<3>(g));
-        X_.template middleRows<3>(p) += dt * X_.template middleRows<3>(v);  // X <- F X, same order
-        X_.template middleRows<3>(v) += A.lazyProduct(X_.template middleRows<3>(e)) +
-                                        B.lazyProduct(X_.template middleRows<3>(a));
-        X_.template middleRows<3>(e) += B.lazyProduct(X_.template middleRows<3>(g));
-        P_.template middleCols<3>(p) += dt * P_.template middleCols<3>(v);
-        P_.template middleCols<3>(v) += P_.template middleCols<3>(e).lazyProduct(A.transpose()) +
-                                        P_.template middleCols<3>(a).lazyProduct(B.transpose());
-        P_.template middleCols<3>(e) += P_.template middleCols<3>(g).lazyProduct(B.transpose());
-        add_process_noise(dt);
-        // The block product is symmetric only up to round-off; every update re-symmetrizes, and
-        // so does every kSymmetrizeEvery-th predict, for long stretches without an update.
-        if (++predicts_since_symmetrize_ >= kSymmetrizeEvery) {
-            symmetrize();
+        // M = F P, column by column (a column of F P needs only the same column of P).
+        for (int c = 0; c < State::size; ++c) propagate_rows(P_, c, B, ad, dt);
+        for (int c = 0; c < StepState::size; ++c) propagate_rows(X_, c, B, ad, dt);  // X <- F X
+        // P+ = M F^T, upper triangle. Column block pos reads vel, vel reads att and ba, att
+        // reads bg: each before its own update.
+        for (int k = 0; k < 3; ++k) {
+            for (int i = 0; i <= p + k; ++i) P_(i, p + k) += dt * P_(i, v + k);
         }
+        for (int k = 0; k < 3; ++k) {
+            for (int i = 0; i <= v + k; ++i) {
+                P_(i, v + k) += skew_row(ad, k, P_(i, e), P_(i, e + 1), P_(i, e + 2)) +
+                                B(k, 0) * P_(i, a) + B(k, 1) * P_(i, a + 1) + B(k, 2) * P_(i, a + 2);
+            }
+        }
+        for (int k = 0; k < 3; ++k) {
+            for (int i = 0; i <= e + k; ++i) {
+                P_(i, e + k) += B(k, 0) * P_(i, g) + B(k, 1) * P_(i, g + 1) + B(k, 2) * P_(i, g + 2);
+            }
+        }
+        // Mirror: the lower triangle of the changed columns (att, pos, vel) from the upper one.
+        for (int j = 0; j < v + 3; ++j) {
+            for (int i = j + 1; i < State::size; ++i) P_(i, j) = P_(j, i);
+        }
+        add_process_noise(dt);
         clamp();
     }
 
@@ -205,36 +232,51 @@ public:
     }
 
     // Zero-velocity update: measurement 0 of the true velocity, so z = 0 - v_est = dv and
-    // H = [0 0 I 0 0]. Joseph form, written out for a selection H:
-    //   P+ = P - K HP - (K HP)^T + K S K^T,   K^T = S^-1 HP  (solved, not inverted).
+    // H = [0 0 I 0 0], S = P_vv + sigma^2 I = L L^T (Cholesky). With the optimal gain
+    // K = P H^T S^-1 the Joseph form (I - KH) P (I - KH)^T + K R K^T equals
+    //   P+ = P - W^T W,   W = L^-1 HP,   K = W^T L^-1,
+    // a symmetric rank-3 downdate of P that needs only HP = P's velocity rows: no gain matrix,
+    // no 15x15x15 product, exactly symmetric (upper triangle computed and mirrored).
     UpdateStatus zupt(const Vec3<S>& v_est, S sigma_v, VecN<S>& dx) {
-        const Eigen::Matrix<S, 3, State::size> HP = P_.template middleRows<3>(State::vel.idx);
-        Mat3<S> Sm = HP.template middleCols<3>(State::vel.idx);
+        if (outside_write_) symmetrize();
+        const int v = State::vel.idx;
+        Mat3<S> Sm = P_.template block<3, 3>(v, v);
         Sm.diagonal().array() += sigma_v * sigma_v;
-        Eigen::Matrix<S, 3, State::size> Kt;
-        if (!cholesky_solve3(Sm, HP, Kt)) {
+        Cholesky3 L;
+        if (!L.factor(Sm)) {
             ++counters_.rejected_singular;
             return UpdateStatus::RejectedSingular;
         }
-        const Vec3<S> z = -v_est;
-        const Eigen::Matrix<S, 3, StepState::size> HX = X_.template middleRows<3>(State::vel.idx);
-        return commit(Kt, HP, Sm, z, dx, HX);
+        Eigen::Matrix<S, 3, State::size> W;
+        for (int j = 0; j < State::size; ++j) {
+            const Vec3<S> w = L.forward(Vec3<S>(P_(v, j), P_(v + 1, j), P_(v + 2, j)));
+            W.col(j) = w;
+        }
+        const Vec3<S> Lz = L.forward(Vec3<S>(-v_est));
+        Eigen::Matrix<S, 3, StepState::size> LX;
+        for (int j = 0; j < StepState::size; ++j) {
+            LX.col(j) = L.forward(Vec3<S>(X_(v, j), X_(v + 1, j), X_(v + 2, j)));
+        }
+        return commit(W, Lz, LX, dx);
     }
 
-    // Scalar update with a general measurement row h (heading aid, magnetic issue).
+    // Scalar update with a general measurement row h (heading aid, magnetic issue): the same
+    // downdate with L = sqrt(h P h^T + r).
     UpdateStatus update_scalar(const Eigen::Matrix<S, 1, State::size>& h, S z, S r, VecN<S>& dx) {
-        const Eigen::Matrix<S, 1, State::size> HP = h * P_;
-        Eigen::Matrix<S, 1, 1> Sm;
-        Sm(0, 0) = HP.dot(h) + r;
-        if (!(Sm(0, 0) > S(0))) {
+        if (outside_write_) symmetrize();
+        const Eigen::Matrix<S, 1, State::size> HP = h.lazyProduct(P_);
+        const S s = HP.dot(h) + r;
+        if (!(s > S(0))) {
             ++counters_.rejected_singular;
             return UpdateStatus::RejectedSingular;
         }
-        const Eigen::Matrix<S, 1, State::size> Kt = HP / Sm(0, 0);
-        Eigen::Matrix<S, 1, 1> zz;
-        zz(0, 0) = z;
-        const Eigen::Matrix<S, 1, StepState::size> HX = h * X_;
-        return commit(Kt, HP, Sm, zz, dx, HX);
+        using std::sqrt;
+        const S inv_l = S(1) / sqrt(s);
+        const Eigen::Matrix<S, 1, State::size> W = HP * inv_l;
+        Eigen::Matrix<S, 1, 1> Lz;
+        Lz(0, 0) = z * inv_l;
+        const Eigen::Matrix<S, 1, StepState::size> LX = h.lazyProduct(X_) * inv_l;
+        return commit(W, Lz, LX, dx);
     }
 
     // Apply an error estimate to the nominal state (feedback); the error state is then zero.
@@ -247,7 +289,12 @@ public:
     }
 
     const MatN<S>& P() const { return P_; }
-    MatN<S>& P_mutable() { return P_; }  // tests force covariance events through this
+    // Tests force covariance events through this. P is checked for symmetry (and counted in
+    // forced_symmetry) at the next predict, update or start_step; do not keep the reference.
+    MatN<S>& P_mutable() {
+        outside_write_ = true;
+        return P_;
+    }
     const CovarianceCounters& counters() const { return counters_; }
     VarianceLimits<S>& limits() { return limits_; }
 
@@ -262,73 +309,86 @@ private:
         return out;
     }
 
+    // Row k of A x for A = -[ad x]: (ad_z x1 - ad_y x2, ad_x x2 - ad_z x0, ad_y x0 - ad_x x1).
+    static S skew_row(const Vec3<S>& ad, int k, S x0, S x1, S x2) {
+        if (k == 0) return ad.z() * x1 - ad.y() * x2;
+        if (k == 1) return ad.x() * x2 - ad.z() * x0;
+        return ad.y() * x0 - ad.x() * x1;
+    }
+
+    // Column c of M <- F M for the rows F changes: pos += dt vel, vel += A att + B ba,
+    // att += B bg (in this order, so each reads its sources before they change).
+    template <int N>
+    static void propagate_rows(Eigen::Matrix<S, State::size, N>& M, int c, const Mat3<S>& B,
+                               const Vec3<S>& ad, S dt) {
+        const int p = State::pos.idx, v = State::vel.idx, e = State::att.idx,
+                  g = State::bg.idx, a = State::ba.idx;
+        for (int k = 0; k < 3; ++k) M(p + k, c) += dt * M(v + k, c);
+        const S e0 = M(e, c), e1 = M(e + 1, c), e2 = M(e + 2, c);
+        const S a0 = M(a, c), a1 = M(a + 1, c), a2 = M(a + 2, c);
+        for (int k = 0; k < 3; ++k) {
+            M(v + k, c) += skew_row(ad, k, e0, e1, e2) + B(k, 0) * a0 + B(k, 1) * a1 + B(k, 2) * a2;
+        }
+        const S g0 = M(g, c), g1 = M(g + 1, c), g2 = M(g + 2, c);
+        for (int k = 0; k < 3; ++k) M(e + k, c) += B(k, 0) * g0 + B(k, 1) * g1 + B(k, 2) * g2;
+    }
+
     void set_block_variance(StateBlock b, S var) {
         P_.block(b.idx, b.idx, b.dof, b.dof).diagonal().setConstant(var);
     }
 
+    // P <- P - W^T W, X <- X - W^T LX, dx = W^T Lz (W = L^-1 HP, LX = L^-1 HX, Lz = L^-1 z).
+    // Every new variance is checked first, so a rejected update leaves P and X untouched.
     template <int M>
-    UpdateStatus commit(const Eigen::Matrix<S, M, State::size>& Kt,
-                        const Eigen::Matrix<S, M, State::size>& HP,
-                        const Eigen::Matrix<S, M, M>& Sm, const Eigen::Matrix<S, M, 1>& z,
-                        VecN<S>& dx, const Eigen::Matrix<S, M, StepState::size>& HX) {
-        // Joseph form P - K HP - (K HP)^T + K S K^T, computed on the upper triangle only and
-        // mirrored, which also makes the result exactly symmetric.
-        const Eigen::Matrix<S, M, State::size> SKt = Sm.lazyProduct(Kt);
-        MatN<S>& Pn = scratch_;
+    UpdateStatus commit(const Eigen::Matrix<S, M, State::size>& W, const Eigen::Matrix<S, M, 1>& Lz,
+                        const Eigen::Matrix<S, M, StepState::size>& LX, VecN<S>& dx) {
         for (int i = 0; i < State::size; ++i) {
-            for (int j = i; j < State::size; ++j) {
-                S acc = P_(i, j);
-                for (int m = 0; m < M; ++m) {
-                    acc += Kt(m, i) * (SKt(m, j) - HP(m, j)) - Kt(m, j) * HP(m, i);
-                }
-                Pn(i, j) = acc;
-            }
-            if (!(Pn(i, i) > S(0))) {
+            if (!(P_(i, i) - W.col(i).squaredNorm() > S(0))) {
                 ++counters_.rejected_negative_variance;
                 return UpdateStatus::RejectedNegativeVariance;
             }
         }
         for (int i = 0; i < State::size; ++i) {
+            const Eigen::Matrix<S, M, 1> wi = W.col(i);
             for (int j = i; j < State::size; ++j) {
-                P_(i, j) = Pn(i, j);
-                P_(j, i) = Pn(i, j);
+                const S pij = P_(i, j) - wi.dot(W.col(j));
+                P_(i, j) = pij;
+                P_(j, i) = pij;
             }
         }
-        X_ -= Kt.transpose().lazyProduct(HX);  // the step cross-covariance sees the same update
-        predicts_since_symmetrize_ = 0;
+        X_ -= W.transpose().lazyProduct(LX);  // the step cross-covariance sees the same update
         clamp();
-        dx = Kt.transpose() * z;
+        dx = W.transpose() * Lz;
         return UpdateStatus::Applied;
     }
 
-    // X = S^-1 B for a symmetric positive definite 3x3 S by Cholesky (S = L L^T), forward and
-    // back substitution column by column. False when S is not positive definite.
-    static bool cholesky_solve3(const Mat3<S>& Sm, const Eigen::Matrix<S, 3, State::size>& Bm,
-                                Eigen::Matrix<S, 3, State::size>& X) {
-        using std::sqrt;
-        const S l00sq = Sm(0, 0);
-        if (!(l00sq > S(0))) return false;
-        const S l00 = sqrt(l00sq);
-        const S l10 = Sm(1, 0) / l00, l20 = Sm(2, 0) / l00;
-        const S l11sq = Sm(1, 1) - l10 * l10;
-        if (!(l11sq > S(0))) return false;
-        const S l11 = sqrt(l11sq);
-        const S l21 = (Sm(2, 1) - l20 * l10) / l11;
-        const S l22sq = Sm(2, 2) - l20 * l20 - l21 * l21;
-        if (!(l22sq > S(0))) return false;
-        const S l22 = sqrt(l22sq);
-        for (int j = 0; j < State::size; ++j) {
-            const S y0 = Bm(0, j) / l00;
-            const S y1 = (Bm(1, j) - l10 * y0) / l11;
-            const S y2 = (Bm(2, j) - l20 * y0 - l21 * y1) / l22;
-            const S x2 = y2 / l22;
-            const S x1 = (y1 - l21 * x2) / l11;
-            X(0, j) = (y0 - l10 * x1 - l20 * x2) / l00;
-            X(1, j) = x1;
-            X(2, j) = x2;
+    // Cholesky factor L of a symmetric positive definite 3x3 S (S = L L^T), with the reciprocal
+    // diagonal so that a forward substitution y = L^-1 b needs no division.
+    struct Cholesky3 {
+        S l10 = S(0), l20 = S(0), l21 = S(0);
+        S i00 = S(0), i11 = S(0), i22 = S(0);  // 1 / l_kk
+        bool factor(const Mat3<S>& Sm) {  // false when S is not positive definite
+            using std::sqrt;
+            const S l00sq = Sm(0, 0);
+            if (!(l00sq > S(0))) return false;
+            i00 = S(1) / sqrt(l00sq);
+            l10 = Sm(1, 0) * i00;
+            l20 = Sm(2, 0) * i00;
+            const S l11sq = Sm(1, 1) - l10 * l10;
+            if (!(l11sq > S(0))) return false;
+            i11 = S(1) / sqrt(l11sq);
+            l21 = (Sm(2, 1) - l20 * l10) * i11;
+            const S l22sq = Sm(2, 2) - l20 * l20 - l21 * l21;
+            if (!(l22sq > S(0))) return false;
+            i22 = S(1) / sqrt(l22sq);
+            return true;
         }
-        return true;
-    }
+        Vec3<S> forward(const Vec3<S>& b) const {
+            const S y0 = b.x() * i00;
+            const S y1 = (b.y() - l10 * y0) * i11;
+            return Vec3<S>(y0, y1, (b.z() - l20 * y0 - l21 * y1) * i22);
+        }
+    };
 
     void add_process_noise(S dt) {
         const S dt2 = dt * dt;
@@ -350,7 +410,7 @@ private:
             }
         }
         if (asymmetric) ++counters_.forced_symmetry;
-        predicts_since_symmetrize_ = 0;
+        outside_write_ = false;
     }
 
     void clamp() {
@@ -378,13 +438,10 @@ private:
         }
     }
 
-    static constexpr int kSymmetrizeEvery = 32;
     MatN<S> P_ = MatN<S>::Identity();
-    MatN<S> scratch_ = MatN<S>::Zero();  // candidate P of an update, kept to spare the stack
     StepCross<S> X_ = StepCross<S>::Zero();  // E[dx s_0^T] since the step start
     StepMat<S> S0_ = StepMat<S>::Zero();     // cov(s_0)
-    int predicts_since_symmetrize_ = 0;
-    bool dense_predict_ = false;
+    bool outside_write_ = false;  // P_mutable() was called since the last symmetry check
     S q_gyro_ = S(0), q_accel_ = S(0), q_bg_rw_ = S(0), q_ba_rw_ = S(0);
     CovarianceCounters counters_{};
     // Floors keep float round-off from driving a variance to zero; ceilings keep an

@@ -11,7 +11,8 @@
 
 namespace insole::nav {
 
-template <typename S> class Navigator {
+// `Policy` is CovariancePredict::Dense only in the benchmark's reference build (insole bench).
+template <typename S, CovariancePredict Policy = CovariancePredict::Structured> class Navigator {
 public:
     // `nominal_rate_hz` sizes the detector window; the actual dt comes from the timestamps.
     Navigator(const NavConfig& cfg, double nominal_rate_hz);
@@ -23,7 +24,7 @@ public:
 
     const HealthCounters& health() const { return health_; }
     const NominalState<S>& state() const { return x_; }
-    const ErrorStateEkf<S>& filter() const { return ekf_; }
+    const ErrorStateEkf<S, Policy>& filter() const { return ekf_; }
     const NavConfig& config() const { return cfg_; }
     // Magnetometer calibration applied to every stance's mean field (identity by default).
     void set_mag_calibration(const MagCalibration<S>& c) { mag_cal_ = c; }
@@ -37,7 +38,7 @@ private:
 
     NavConfig cfg_;
     ShoeDetector<S> shoe_;
-    ErrorStateEkf<S> ekf_;
+    ErrorStateEkf<S, Policy> ekf_;
     NominalState<S> x_;
     HealthCounters health_{};
     Vec3<S> g_n_ = Vec3<S>::Zero();
@@ -73,5 +74,7 @@ private:
 
 extern template class Navigator<float>;
 extern template class Navigator<double>;
+extern template class Navigator<float, CovariancePredict::Dense>;
+extern template class Navigator<double, CovariancePredict::Dense>;
 
 }  // namespace insole::nav
