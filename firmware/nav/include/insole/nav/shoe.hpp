@@ -31,6 +31,7 @@ public:
         inv_var_a_ = S(1.0 / (cfg.sigma_a_m_s2 * cfg.sigma_a_m_s2));
         inv_var_w_ = S(1.0 / (cfg.sigma_w_rad_s * cfg.sigma_w_rad_s));
         decay_per_s_ = S(1.0 / cfg.swing_decay_s);
+        decay_dt_ = S(-1);  // recompute the cached decay factor
         log_gamma_over_ref_ = S(detmath::log(cfg.gamma) - cfg.exponent * detmath::log(cfg.swing_ref));
         reset();
     }
@@ -80,7 +81,11 @@ private:
         }
         using detmath::exp;
         using detmath::log;
-        const S decayed = swing_level_ * exp(-dt * decay_per_s_);
+        if (!(dt == decay_dt_)) {  // dt is the nominal interval nearly always: one exp per change
+            decay_dt_ = dt;
+            decay_ = exp(-dt * decay_per_s_);
+        }
+        const S decayed = swing_level_ * decay_;
         swing_level_ = stat_ > decayed ? stat_ : decayed;
         const S lg = log_gamma_over_ref_ + S(cfg_.exponent) * log(swing_level_);
         S th = exp(lg);
@@ -98,6 +103,7 @@ private:
     S g_ = S(9.80665);
     S inv_var_a_ = S(1), inv_var_w_ = S(1);
     S decay_per_s_ = S(1);
+    S decay_dt_ = S(-1), decay_ = S(1);  // exp(-decay_dt_ decay_per_s_), cached
     S log_gamma_over_ref_ = S(0);  // log(gamma) - exponent log(swing_ref)
     S stat_ = S(0);
     S swing_level_ = S(1);
