@@ -44,6 +44,7 @@ insole::health_t to_health_msg(std::int64_t t_us, const nav::HealthCounters& c, 
     m.time_gaps = c.time_gaps;
     m.time_reversals = c.time_reversals;
     m.reorthonormalizations = c.reorthonormalizations;
+    m.covariance_forced_symmetry = c.covariance_forced_symmetry;
     m.imu_alive = static_cast<std::int8_t>(imu_alive);
     m.imu_fault = static_cast<std::int8_t>(imu_fault);
     m.mode = static_cast<std::int8_t>(mode);

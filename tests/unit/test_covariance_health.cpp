@@ -1,5 +1,6 @@
 // Covariance health (issue 7): every guard event of the EKF forced, and its counter followed
-// from the filter to the navigator's HealthCounters, the LCM health_t and the CAN health frame.
+// from the filter to the navigator's HealthCounters, the LCM health_t and the CAN health frame
+// (forced_symmetry only to health_t: the CAN health frame has no byte left).
 #include "lcm_publisher.hpp"
 
 #include "insole/nav/ekf.hpp"
@@ -10,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 
 namespace {
 
@@ -60,6 +63,38 @@ TEST(CovarianceHealth, AsymmetryIsForcedSymmetricAndCounted) {
         ASSERT_EQ((ekf.P() - ekf.P().transpose()).cwiseAbs().maxCoeff(), 0.0) << "sample " << i;
     }
     EXPECT_EQ(ekf.counters().forced_symmetry, 2u);
+}
+
+// Still for 1 s, then a turning, accelerating foot, 5 s at 400 Hz.
+template <typename Nav> void run_turning(Nav& nav, const NavConfig& cfg) {
+    insole::nav::ImuSample<double> s;
+    insole::nav::NavOutput<double> out;
+    for (int i = 0; i < 2000; ++i) {
+        const double t = 0.0025 * i;
+        const double m = i >= 400 ? 1.0 : 0.0;
+        s.t_us = 2500 * static_cast<std::int64_t>(i);
+        s.accel = Eigen::Vector3d(m * 2.0 * std::sin(9.0 * t), m * 1.5 * std::cos(7.0 * t), -cfg.gravity_m_s2);
+        s.gyro = m * Eigen::Vector3d(0.8 * std::sin(5.0 * t), 0.6 * std::cos(3.0 * t), 0.4);
+        ASSERT_TRUE(nav.process(s, out));
+    }
+    EXPECT_TRUE(out.pos.allFinite());
+}
+
+// The navigator's health carries the filter's forced_symmetry to LCM health_t. The default
+// filter never needs it, so the dense reference build, whose F P F^T leaves round-off asymmetry
+// that every predict removes and counts, supplies a running count.
+TEST(CovarianceHealth, ForcedSymmetryReachesLcm) {
+    const NavConfig cfg;
+    insole::nav::Navigator<double, insole::nav::CovariancePredict::Dense> dense(cfg, 400.0);
+    run_turning(dense, cfg);
+    const insole::nav::HealthCounters h = dense.health();
+    EXPECT_GT(h.covariance_forced_symmetry, 100u);
+    EXPECT_EQ(h.covariance_forced_symmetry, dense.filter().counters().forced_symmetry);
+    const insole::health_t m = insole::app::to_health_msg(0, h, insole::nav::NavMode::Navigating, 0xFF, 0);
+    EXPECT_EQ(m.covariance_forced_symmetry, static_cast<std::int64_t>(h.covariance_forced_symmetry));
+    insole::nav::Navigator<double> plain(cfg, 400.0);  // the structured default on the same input
+    run_turning(plain, cfg);
+    EXPECT_EQ(plain.health().covariance_forced_symmetry, 0u);
 }
 
 TEST(CovarianceHealth, FloorAndCeilingReachLcmAndCan) {

@@ -153,6 +153,7 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::process(con
     health_.updates_rejected_negative_variance = c.rejected_negative_variance + c.rejected_singular;
     health_.variance_clamped_floor = c.clamped_floor;
     health_.variance_clamped_ceiling = c.clamped_ceiling;
+    health_.covariance_forced_symmetry = c.forced_symmetry;
     fill_output(in, out);
     out.stance = stance;
     return true;

@@ -62,6 +62,7 @@ struct HealthCounters {
     std::uint32_t time_gaps = 0;         // dt above the configured maximum (state coasts)
     std::uint32_t time_reversals = 0;    // non-increasing timestamps dropped
     std::uint32_t reorthonormalizations = 0;
+    std::uint32_t covariance_forced_symmetry = 0;  // CovarianceCounters::forced_symmetry
     // Magnetic heading aid (per stance phase).
     std::uint32_t mag_stances = 0;              // stances with valid magnetic features
     std::uint32_t mag_stances_missing = 0;      // stances of a real step without fresh mag samples
