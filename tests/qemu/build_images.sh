@@ -6,7 +6,5 @@
 #   build_images.sh SOURCE_DIR
 set -euo pipefail
 src="${1:?usage: build_images.sh SOURCE_DIR}"
-build="$src/build/stm32f405"
-[ -f "$build/build.ninja" ] || (cd "$src" && cmake --preset stm32f405 >/dev/null)
-cmake --build "$build" --target insole_fw_qemu_replay insole_fw_qemu_bench insole_fw_qemu_stream \
-  insole_fw_heel_qemu insole_fw_qemu_fixed
+"$(dirname "$0")/cross_build.sh" "$src" "$src/build/stm32f405" insole_fw_qemu_replay insole_fw_qemu_bench \
+  insole_fw_qemu_stream insole_fw_heel_qemu insole_fw_qemu_fixed

@@ -45,15 +45,7 @@ fi
 [ "$qemu" = 1 ] || exit 0
 
 build="${build:-$src/build/stm32f405}"
-if [ ! -f "$build/build.ninja" ]; then
-  if [ "$build" = "$src/build/stm32f405" ]; then
-    (cd "$src" && cmake --preset stm32f405 >/dev/null)
-  else
-    cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
-      -DCMAKE_TOOLCHAIN_FILE="$src/tools/cmake/arm-none-eabi.cmake" >/dev/null
-  fi
-fi
-cmake --build "$build" --target insole_fw_qemu_fixed >/dev/null
+"$here/cross_build.sh" "$src" "$build" insole_fw_qemu_fixed >/dev/null
 elf="$build/bin/insole_fw_qemu_fixed.elf"
 set +e
 (cd "$work" && timeout 600 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \

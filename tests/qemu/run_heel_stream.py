@@ -49,10 +49,8 @@ def main():
     work = a.work or tempfile.mkdtemp()
     os.makedirs(work, exist_ok=True)
 
-    if not os.path.exists(os.path.join(a.build_dir, 'build.ninja')):
-        subprocess.run(['cmake', '--preset', 'stm32f405'], cwd=SRC, check=True, stdout=subprocess.DEVNULL)
-    subprocess.run(['cmake', '--build', a.build_dir, '--target', 'insole_fw_heel_qemu'], check=True,
-                   stdout=subprocess.DEVNULL)
+    subprocess.run(['bash', os.path.join(HERE, 'cross_build.sh'), SRC, a.build_dir, 'insole_fw_heel_qemu'],
+                   check=True, stdout=subprocess.DEVNULL)
     elf = os.path.join(a.build_dir, 'bin', 'insole_fw_heel_qemu.elf')
 
     # sleep=off: while the core waits in WFI for the next frame tick, QEMU jumps its virtual clock

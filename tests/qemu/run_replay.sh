@@ -32,15 +32,7 @@ work="${work:-$(mktemp -d)}"
 mkdir -p "$work"
 
 # The cross image: configure with the preset when the build tree is missing, then bring it up to date.
-if [ ! -f "$build/build.ninja" ]; then
-  if [ "$build" = "$src/build/stm32f405" ]; then
-    (cd "$src" && cmake --preset stm32f405 >/dev/null)
-  else
-    cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
-      -DCMAKE_TOOLCHAIN_FILE="$src/tools/cmake/arm-none-eabi.cmake" >/dev/null
-  fi
-fi
-cmake --build "$build" --target insole_fw_qemu_replay insole_fw_qemu_bench >/dev/null
+"$here/cross_build.sh" "$src" "$build" insole_fw_qemu_replay insole_fw_qemu_bench >/dev/null
 elf="$build/bin/insole_fw_qemu_replay.elf"
 
 "$ref" make -o "$work/imu.bin" --seconds "$seconds"

@@ -79,16 +79,9 @@ def main():
     work = a.work or tempfile.mkdtemp()
     os.makedirs(work, exist_ok=True)
 
-    # The cross image, configured with the preset when the build tree is missing.
-    if not os.path.exists(os.path.join(a.build_dir, 'build.ninja')):
-        if os.path.abspath(a.build_dir) == os.path.join(SRC, 'build', 'stm32f405'):
-            subprocess.run(['cmake', '--preset', 'stm32f405'], cwd=SRC, check=True, stdout=subprocess.DEVNULL)
-        else:
-            subprocess.run(['cmake', '-S', SRC, '-B', a.build_dir, '-G', 'Ninja', '-DCMAKE_BUILD_TYPE=Release',
-                            '-DCMAKE_TOOLCHAIN_FILE=' + os.path.join(SRC, 'tools', 'cmake', 'arm-none-eabi.cmake')],
-                           check=True, stdout=subprocess.DEVNULL)
-    subprocess.run(['cmake', '--build', a.build_dir, '--target', 'insole_fw_qemu_stream'], check=True,
-                   stdout=subprocess.DEVNULL)
+    # The cross image (configured with the preset when the build tree is missing).
+    subprocess.run(['bash', os.path.join(HERE, 'cross_build.sh'), SRC, a.build_dir, 'insole_fw_qemu_stream'],
+                   check=True, stdout=subprocess.DEVNULL)
     elf = os.path.join(a.build_dir, 'bin', 'insole_fw_qemu_stream.elf')
 
     src_rec, src_csv = os.path.join(work, 'walk.rec'), os.path.join(work, 'walk.csv')
