@@ -214,14 +214,12 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::finish_stan
     if (aid_ == HeadingAid::None || !d.passed(aid_)) return;
     ++health_.heading_detections;
 
-    // Heading measurement psi = atan2(C21, C11): z = wrap(psi_mag - psi_ins), row on eps (n frame).
-    const S c11 = x_.C(0, 0), c21 = x_.C(1, 0), c31 = x_.C(2, 0);
-    const S den = c11 * c11 + c21 * c21;
-    if (!(den > S(1e-6))) return;
+    // Heading measurement psi = atan2(C21, C11): z = wrap(psi_mag - psi_ins), the filter's yaw row
+    // on eps (n frame); none near pitch +-90 deg, where yaw is undefined.
+    const S c11 = x_.C(0, 0), c21 = x_.C(1, 0);
+    if (!(c11 * c11 + c21 * c21 > S(1e-6))) return;
     Eigen::Matrix<S, 1, State::size> h = Eigen::Matrix<S, 1, State::size>::Zero();
-    h(0, State::att.idx + 0) = -c11 * c31 / den;
-    h(0, State::att.idx + 1) = -c21 * c31 / den;
-    h(0, State::att.idx + 2) = S(1);
+    h.template middleCols<3>(State::att.idx) = ErrorStateEkf<S, Pol>::yaw_row(x_.C);
     const S z = wrap_pi(f.heading - ins_yaw);
     const S r = S(mc.heading_sigma_rad * mc.heading_sigma_rad);
     out.heading_innovation = z;
