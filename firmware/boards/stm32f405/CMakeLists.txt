@@ -9,7 +9,7 @@ target_compile_options(insole_board_stm32f405 PRIVATE -Wconversion -Wsign-conver
 # The startup code is an object library so the vector table is never dropped from an archive.
 add_library(insole_board_stm32f405_startup OBJECT src/startup.cpp)
 target_include_directories(insole_board_stm32f405_startup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(insole_board_stm32f405_startup PRIVATE insole_warnings)
+target_link_libraries(insole_board_stm32f405_startup PRIVATE insole_warnings insole_hal_stm32f4)  # the register header
 
 add_library(insole_board_semihosting STATIC src/semihosting.cpp)
 target_include_directories(insole_board_semihosting PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

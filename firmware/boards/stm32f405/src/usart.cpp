@@ -3,8 +3,12 @@
 
 #include "board/board.hpp"
 #include "board/stm32f405_regs.hpp"
-#include "board/usart_regs.hpp"
 #include "hal/stm32f4/gpio.hpp"
+
+namespace {
+namespace usart = hal::stm32f4::reg::usart;
+namespace nvic = hal::stm32f4::reg::nvic;
+}  // namespace
 
 namespace board {
 namespace {
@@ -15,9 +19,6 @@ void pin_af(std::uint8_t port, std::uint8_t pin, std::uint8_t af) {
     hal::stm32f4::gpio_configure(hal::stm32f4::Pin{port, pin}, hal::stm32f4::PinMode::Alternate,
                                  hal::stm32f4::PinSpeed::VeryHigh, af);
 }
-constexpr std::uint32_t kIrqUsart1 = 37;
-constexpr std::uint32_t kNvicIser = 0xE000E100u;
-constexpr std::uint32_t CR1_RXNEIE = 1u << 5;
 
 // RX ring of USART1, written by the interrupt, read by the main loop (single producer, single
 // consumer: head only written here, tail only in get_buffered).
@@ -53,8 +54,8 @@ void Usart::init(UsartPort port, std::uint32_t baud, std::uint32_t pclk_hz) {
 
 void Usart::enable_rx_interrupt() {
     if (base_ != usart::USART1) return;
-    at(base_ + usart::CR1) |= CR1_RXNEIE;  // RXNE or ORE raise the interrupt
-    at(kNvicIser + 4u * (kIrqUsart1 / 32u)) = 1u << (kIrqUsart1 % 32u);
+    at(base_ + usart::CR1) |= usart::CR1_RXNEIE;
+    at(nvic::ISER(usart::kIrqUsart1)) = 1u << (usart::kIrqUsart1 % 32u);
 }
 
 bool Usart::get_buffered(std::uint8_t& b) {

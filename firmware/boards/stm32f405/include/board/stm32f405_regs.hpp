@@ -1,14 +1,16 @@
 // STM32F405 / Cortex-M4 register addresses and bits used by this board, written from the
-// STM32F4 reference manual (RM0090) and the ARMv7-M architecture manual. Only what we use.
+// STM32F4 reference manual (RM0090) and the ARMv7-M architecture manual. Only what we use; the
+// peripherals the HAL drives (GPIO, SPI, bxCAN, TIM2, USART, IWDG, the RCC enables) are in
+// hal/stm32f4/include/hal/stm32f4/regs.hpp, and so is the one register accessor.
 #pragma once
+
+#include "hal/stm32f4/regs.hpp"
 
 #include <cstdint>
 
 namespace board::reg {
 
-inline volatile std::uint32_t& at(std::uint32_t addr) {
-    return *reinterpret_cast<volatile std::uint32_t*>(addr);
-}
+using hal::stm32f4::reg::at;
 
 // --- Cortex-M4 system control space -------------------------------------------------------
 namespace scb {
@@ -44,9 +46,9 @@ inline constexpr std::uint32_t BASE = 0x40023800;
 inline constexpr std::uint32_t CR = BASE + 0x00;
 inline constexpr std::uint32_t PLLCFGR = BASE + 0x04;
 inline constexpr std::uint32_t CFGR = BASE + 0x08;
-inline constexpr std::uint32_t AHB1ENR = BASE + 0x30;
-inline constexpr std::uint32_t APB1ENR = BASE + 0x40;
-inline constexpr std::uint32_t APB2ENR = BASE + 0x44;
+using hal::stm32f4::reg::rcc::AHB1ENR;  // BASE + 0x30
+using hal::stm32f4::reg::rcc::APB1ENR;  // BASE + 0x40
+using hal::stm32f4::reg::rcc::APB2ENR;  // BASE + 0x44
 inline constexpr std::uint32_t CSR = BASE + 0x74;
 
 inline constexpr std::uint32_t CR_HSION = 1u << 0;
@@ -88,6 +90,5 @@ inline constexpr std::uint32_t ACR_ICEN = 1u << 9;
 inline constexpr std::uint32_t ACR_DCEN = 1u << 10;
 }  // namespace flash
 
-// GPIO, SPI, bxCAN, TIM2 and the IWDG are the HAL's: hal/stm32f4/include/hal/stm32f4/regs.hpp.
 
 }  // namespace board::reg

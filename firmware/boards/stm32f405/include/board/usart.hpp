@@ -1,5 +1,5 @@
 // USART driver (8N1, no flow control) for the board-to-host serial link. Register-level
-// (usart_regs.hpp), no DMA. Transmit is polled (tx_ready / put) by the main loop. Receive is
+// (registers in hal/stm32f4/include/hal/stm32f4/regs.hpp), no DMA. Transmit is polled (tx_ready / put) by the main loop. Receive is
 // polled (get) or, on USART1, by the RXNE interrupt into a 256-byte ring (enable_rx_interrupt /
 // get_buffered), so a host command that arrives while the main loop sleeps in WFI or runs a frame
 // is not lost in the one-byte data register (QEMU 7.2 models RXNEIE, not TXEIE).

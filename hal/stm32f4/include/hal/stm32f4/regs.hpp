@@ -1,5 +1,6 @@
 // STM32F4 peripheral registers driven by the HAL (addresses and bits from RM0090 rev 19:
-// memory map section 2.3, RCC 7.3, GPIO 8.4, SPI 28.5, bxCAN 32.9, TIM2..5 18.4, IWDG 21.4).
+// memory map section 2.3, RCC 7.3, GPIO 8.4, SPI 28.5, bxCAN 32.9, TIM2..5 18.4, IWDG 21.4,
+// USART 30.6).
 // Our own header: no vendor code. The clock tree and core registers are the board's
 // (firmware/boards/stm32f405/include/board/stm32f405_regs.hpp).
 #pragma once
@@ -124,6 +125,33 @@ inline constexpr unsigned kIrqTim2 = 28;
 namespace nvic {
 constexpr std::uint32_t ISER(unsigned irq) { return 0xE000E100u + 4u * (irq / 32u); }
 }  // namespace nvic
+
+// --- USART1 (APB2, 0x4001 1000) and USART2 (APB1, 0x4000 4400) ---------------------------------
+namespace usart {
+inline constexpr std::uint32_t USART1 = 0x40011000;  // TX PA9, RX PA10 (AF7)
+inline constexpr std::uint32_t USART2 = 0x40004400;  // TX PA2, RX PA3 (AF7)
+inline constexpr std::uint32_t SR = 0x00;
+inline constexpr std::uint32_t DR = 0x04;
+inline constexpr std::uint32_t BRR = 0x08;
+inline constexpr std::uint32_t CR1 = 0x0C;
+inline constexpr std::uint32_t CR2 = 0x10;
+inline constexpr std::uint32_t CR3 = 0x14;
+inline constexpr std::uint32_t SR_PE = 1u << 0;
+inline constexpr std::uint32_t SR_FE = 1u << 1;
+inline constexpr std::uint32_t SR_NF = 1u << 2;
+inline constexpr std::uint32_t SR_ORE = 1u << 3;
+inline constexpr std::uint32_t SR_RXNE = 1u << 5;
+inline constexpr std::uint32_t SR_TC = 1u << 6;
+inline constexpr std::uint32_t SR_TXE = 1u << 7;
+inline constexpr std::uint32_t CR1_RE = 1u << 2;
+inline constexpr std::uint32_t CR1_TE = 1u << 3;
+inline constexpr std::uint32_t CR1_RXNEIE = 1u << 5;  // RXNE or ORE raise the interrupt
+inline constexpr std::uint32_t CR1_UE = 1u << 13;
+inline constexpr std::uint32_t APB2ENR_USART1 = 1u << 4;   // RCC enable bits of the two ports
+inline constexpr std::uint32_t APB1ENR_USART2 = 1u << 17;
+inline constexpr std::uint32_t kAf7 = 7;
+inline constexpr unsigned kIrqUsart1 = 37;
+}  // namespace usart
 
 // --- IWDG (0x4000 3000), clocked by LSI ~32 kHz ----------------------------------------------
 namespace iwdg {
