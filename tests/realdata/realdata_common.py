@@ -156,6 +156,17 @@ def mag_compare(rec, wd, zupt_traj, metric, methods=('proposed', 'qsf', 'iqsf'))
     return row
 
 
+def skip_if_aid_idle(rows):
+    """A within/better verdict says nothing when the proposed aid applied no heading update on any
+    trial (calibration refused, or no stance passed the detector): proposed is then pure ZUPT.
+    Exits 77, which ctest reports as skipped, with the reason."""
+    if sum(r.get('updates', 0) for r in rows) == 0:
+        cal = ', '.join(sorted({r['calibration'] for r in rows}))
+        print('SKIP: the proposed aid applied 0 heading updates on %d trial(s) (calibration: %s); proposed '
+              'equals pure ZUPT, so the comparison cannot fail' % (len(rows), cal))
+        sys.exit(77)
+
+
 def mag_table(rows, label):
     """Prints the zupt / proposed / qsf / iqsf table; returns (all within 5 %, mean better or equal)."""
     cols = ['trial', 'calibration', 'zupt', 'proposed', 'qsf', 'iqsf', 'ratio', 'updates', 'incl_deg', 'turn_slope']

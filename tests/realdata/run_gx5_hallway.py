@@ -10,7 +10,7 @@ import glob
 import json
 import os
 import sys
-from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table
+from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table, skip_if_aid_idle
 
 mag = bool({'--mag', '--mag-better', '--mag-all'} & set(sys.argv[1:]))
 need_better = '--mag-better' in sys.argv[1:]
@@ -50,4 +50,6 @@ if mag and mag_rows:
     better = mean_p < mean_z
     print('proposed better than zupt on average: %s%s' % ('PASS' if better else 'FAIL', '' if need_better else ' (not asserted without --mag-better)'))
     failed = failed or not within or (need_better and not better)
+    if not failed:
+        skip_if_aid_idle(mag_rows)
 sys.exit(1 if failed else 0)

@@ -6,7 +6,7 @@ stances, or refused); fails when the proposed method makes the straight line's s
 std worse than pure ZUPT's by more than 5 % (large uncalibrated hard iron, disturbed field)."""
 import os
 import sys
-from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table
+from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table, skip_if_aid_idle
 
 mag = '--mag' in sys.argv[1:]
 mag_rows = []
@@ -32,5 +32,7 @@ for name in ('straightLine_CalInertialAndMag', 'stairsAndCorridor_CalInertialAnd
 table(rows, ['trial', 'strides', 'heading_std_deg', 'heading_span_deg', 'lateral_dev_m', 'chord_m', 'climb_m'])
 if mag:
     within, _, _ = mag_table(mag_rows, 'xio_ximu straight line')
+    if within:
+        skip_if_aid_idle(mag_rows)
     sys.exit(0 if within else 1)
 sys.exit(0)
