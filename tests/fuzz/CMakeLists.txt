@@ -2,17 +2,27 @@
 #  - always (host build, any compiler): each target is linked with regress_main.cpp into
 #    fuzz_regress_TARGET and ctest replays tests/fuzz/regressions/TARGET and tests/fuzz/seeds/TARGET
 #    through it (labels unit, fuzz-regression);
-#  - INSOLE_FUZZ=ON with clang (tools/fuzz configures build/fuzz that way, with
+#  - INSOLE_FUZZ=ON with clang (preset fuzz, which tools/fuzz configures build/fuzz with:
 #    INSOLE_SANITIZE=fuzzer-no-link,address,undefined for the libraries): libFuzzer binaries
-#    fuzz_TARGET, plus a 2000-run smoke test of each (label fuzz) when libFuzzer links.
+#    fuzz_TARGET, plus a smoke run of each (label fuzz, smoke.cmake) when libFuzzer links.
+# The targets and their input caps: targets.txt.
 option(INSOLE_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 find_package(nlohmann_json 3 REQUIRED)
 
 set(_fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR})
+# targets.txt: one target a line with its longest input (-max_len), shared with tools/fuzz.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_fuzz_dir}/targets.txt)
+file(STRINGS ${_fuzz_dir}/targets.txt _fuzz_lines REGEX "^[^#]")
+set(_fuzz_targets "")
+foreach(_line IN LISTS _fuzz_lines)
+  if(NOT _line MATCHES "^([a-z0-9_]+)[ \t]+([0-9]+)[ \t]*(#.*)?$")
+    message(FATAL_ERROR "tests/fuzz/targets.txt: expected 'target max_len [# comment]', got '${_line}'")
+  endif()
+  list(APPEND _fuzz_targets ${CMAKE_MATCH_1})
+  set(_max_len_${CMAKE_MATCH_1} ${CMAKE_MATCH_2})
+endforeach()
 # target -> libraries it needs
-set(INSOLE_FUZZ_TARGETS recording replay_record can_frame candump scenario_json board_json config_json serial_link
-    CACHE INTERNAL "insole fuzz targets")
 set(_libs_recording insole_recording insole_config_json insole_world)
 set(_libs_replay_record insole_nav)
 set(_libs_can_frame insole_protocol)
@@ -42,7 +52,10 @@ if(INSOLE_FUZZ)
   add_custom_target(fuzz_all)
 endif()
 
-foreach(t IN LISTS INSOLE_FUZZ_TARGETS)
+foreach(t IN LISTS _fuzz_targets)
+  if(NOT DEFINED _libs_${t})
+    message(FATAL_ERROR "tests/fuzz/targets.txt names '${t}': set _libs_${t} in tests/fuzz/CMakeLists.txt")
+  endif()
   set(_src ${_fuzz_dir}/targets/fuzz_${t}.cpp)
   # Regression replay with the normal compiler and flags.
   add_executable(fuzz_regress_${t} ${_fuzz_dir}/regress_main.cpp ${_src})
@@ -59,13 +72,15 @@ foreach(t IN LISTS INSOLE_FUZZ_TARGETS)
     target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined)
     add_dependencies(fuzz_all fuzz_${t})
-    # Smoke run: the committed seeds plus 2000 mutations, in a scratch corpus (the long-running
-    # corpus under build/fuzz/corpus is tools/fuzz's).
-    set(_smoke ${CMAKE_CURRENT_BINARY_DIR}/smoke/${t})
+    # Smoke run: the committed seeds plus 20000 mutations, new inputs in a scratch corpus emptied
+    # first (the long-running corpus under build/fuzz/corpus is tools/fuzz's); fails on a crash or
+    # a sanitizer report (smoke.cmake). 20000, not 2000: a planted one-byte bug (byte 10 == 0xEE
+    # in can_frame, in no seed) took libFuzzer 4564 executions to reach with -seed=1 (1165-14366
+    # over seeds 1-4), and 20000 of each of the 8 targets take ~11 s one after the other.
     add_test(NAME fuzz_smoke_${t}
-             COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
-                     $<TARGET_FILE:fuzz_${t}> -runs=2000 -seed=1 -max_len=4096 -rss_limit_mb=2048
-                     ${_fuzz_dir}/seeds/${t})
+             COMMAND ${CMAKE_COMMAND} -DFUZZER=$<TARGET_FILE:fuzz_${t}> -DSEEDS=${_fuzz_dir}/seeds/${t}
+                     -DSCRATCH=${CMAKE_CURRENT_BINARY_DIR}/smoke/${t} -DMAX_LEN=${_max_len_${t}} -DRUNS=20000
+                     -P ${_fuzz_dir}/smoke.cmake)
     set_tests_properties(fuzz_smoke_${t} PROPERTIES LABELS fuzz TIMEOUT 60)
   endif()
 endforeach()
