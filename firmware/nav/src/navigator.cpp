@@ -16,6 +16,8 @@ Navigator<S, Pol>::Navigator(const NavConfig& cfg, double nominal_rate_hz) : cfg
     const double rate = nominal_rate_hz > 0.0 ? nominal_rate_hz : 400.0;
     g_n_ = Vec3<S>(S(0), S(0), S(cfg.gravity_m_s2));
     nominal_dt_ = S(1.0 / rate);
+    zupt_sigma_ = S(cfg.zupt_sigma_m_s);
+    zupt_sigma_gain_ = S(cfg.zupt_sigma_gain);
     shoe_.configure(cfg.shoe, rate, S(cfg.gravity_m_s2));
     ekf_.init(cfg);
     const double need = std::ceil(cfg.align_s * rate);
@@ -40,16 +42,22 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::process(con
             ++health_.time_reversals;
             return false;
         }
-        const double dt_s = static_cast<double>(static_cast<std::uint64_t>(in.t_us) - static_cast<std::uint64_t>(prev_t_us_)) * 1e-6;
-        if (dt_s > cfg_.max_dt_s) {
+        const std::int64_t dt_us = static_cast<std::int64_t>(static_cast<std::uint64_t>(in.t_us) - static_cast<std::uint64_t>(prev_t_us_));
+        if (dt_us != dt_cache_us_) {
+            const double dt_s = static_cast<double>(static_cast<std::uint64_t>(dt_us)) * 1e-6;
+            dt_cache_us_ = dt_us;
+            dt_cache_gap_ = dt_s > cfg_.max_dt_s;
+            dt_cache_ = dt_cache_gap_ ? S(dt_s) - nominal_dt_ : S(dt_s);
+        }
+        if (dt_cache_gap_) {
             // Lost frames and a jump of the clock cannot be told apart here. Integrating this
             // one sample's rate over the whole gap would turn a swing's 400 deg/s into tens of
             // degrees of attitude error, so the sample covers one nominal interval and the
             // covariance alone grows over the rest of the gap.
             ++health_.time_gaps;
-            gap_s = S(dt_s) - nominal_dt_;
+            gap_s = dt_cache_;
         } else {
-            dt = S(dt_s);
+            dt = dt_cache_;
         }
     } else {
         first_t_us_ = in.t_us;
@@ -106,8 +114,7 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::process(con
             VecN<S> dx;
             // A window that only just passed the test is weaker evidence of rest than a
             // still one: the ZUPT's std grows with T / gamma.
-            const S sigma = S(cfg_.zupt_sigma_m_s) *
-                            (S(1) + S(cfg_.zupt_sigma_gain) * shoe_.statistic() / shoe_.threshold());
+            const S sigma = zupt_sigma_ * (S(1) + zupt_sigma_gain_ * shoe_.statistic() / shoe_.threshold());
             if (ekf_.zupt(x_.v, sigma, dx) == UpdateStatus::Applied) {
                 ErrorStateEkf<S, Pol>::inject(x_, dx);
                 ++health_.zupt_updates;

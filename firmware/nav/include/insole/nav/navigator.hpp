@@ -43,6 +43,13 @@ private:
     HealthCounters health_{};
     Vec3<S> g_n_ = Vec3<S>::Zero();
     S nominal_dt_ = S(0);
+    // The last interval between samples and what process() made of it: the same interval (the
+    // nominal one, nearly always) skips the double arithmetic, a library call per sample on the
+    // Cortex-M4F. Same values as computing it again.
+    std::int64_t dt_cache_us_ = -1;
+    S dt_cache_ = S(0);
+    bool dt_cache_gap_ = false;
+    S zupt_sigma_ = S(0), zupt_sigma_gain_ = S(0);  // cfg_ in S
     NavMode mode_ = NavMode::Aligning;
     bool have_prev_ = false;
     std::int64_t prev_t_us_ = 0;

@@ -33,6 +33,12 @@ public:
         decay_per_s_ = S(1.0 / cfg.swing_decay_s);
         decay_dt_ = S(-1);  // recompute the cached decay factor
         log_gamma_over_ref_ = S(detmath::log(cfg.gamma) - cfg.exponent * detmath::log(cfg.swing_ref));
+        // The configuration's doubles in S once: a double -> float conversion per sample is a
+        // library call on the Cortex-M4F (no double FPU).
+        gamma_ = S(cfg.gamma);
+        exponent_ = S(cfg.exponent);
+        gamma_min_ = S(cfg.gamma_min);
+        gamma_max_ = S(cfg.gamma_max);
         reset();
     }
 
@@ -41,7 +47,7 @@ public:
         head_ = 0;
         stat_ = S(0);
         swing_level_ = S(cfg_.swing_ref);
-        threshold_ = S(cfg_.gamma);
+        threshold_ = gamma_;
     }
 
     // Push one sample; returns the stance decision for the window ending at it.
@@ -76,7 +82,7 @@ private:
     // the threshold scales with it by a power law, clamped to [gamma_min, gamma_max].
     void adapt(S dt) {
         if (!cfg_.adaptive) {
-            threshold_ = S(cfg_.gamma);
+            threshold_ = gamma_;
             return;
         }
         using detmath::exp;
@@ -87,10 +93,10 @@ private:
         }
         const S decayed = swing_level_ * decay_;
         swing_level_ = stat_ > decayed ? stat_ : decayed;
-        const S lg = log_gamma_over_ref_ + S(cfg_.exponent) * log(swing_level_);
+        const S lg = log_gamma_over_ref_ + exponent_ * log(swing_level_);
         S th = exp(lg);
-        if (th < S(cfg_.gamma_min)) th = S(cfg_.gamma_min);
-        if (th > S(cfg_.gamma_max)) th = S(cfg_.gamma_max);
+        if (th < gamma_min_) th = gamma_min_;
+        if (th > gamma_max_) th = gamma_max_;
         threshold_ = th;
     }
 
@@ -105,6 +111,7 @@ private:
     S decay_per_s_ = S(1);
     S decay_dt_ = S(-1), decay_ = S(1);  // exp(-decay_dt_ decay_per_s_), cached
     S log_gamma_over_ref_ = S(0);  // log(gamma) - exponent log(swing_ref)
+    S gamma_ = S(0), exponent_ = S(0), gamma_min_ = S(0), gamma_max_ = S(0);  // cfg_ in S
     S stat_ = S(0);
     S swing_level_ = S(1);
     S threshold_ = S(1);
