@@ -47,17 +47,26 @@ if(CMAKE_CROSSCOMPILING)
       insole_board_semihosting insole_protocol insole_warnings)
   insole_firmware_image(insole_fw_qemu_stream)
 
-  # The benchmark variant: the same replay with the core's stage hooks compiled in
+  # The benchmark variant: the full 8-IMU pipeline on raw frames (INSRAW02), with the core's stage hooks compiled in
   # (INSOLE_NAV_PROFILE=1, firmware/nav/include/insole/nav/profile.hpp), the array fusion timed on
-  # a raw frame made from each record, and the dense predict beside the structured one.
+  # every frame, and the dense predict beside the structured one.
   # insole_nav_profiled comes first on the link line, so its Navigator is the one linked.
   add_library(insole_nav_profiled STATIC ${PROJECT_SOURCE_DIR}/firmware/nav/src/navigator.cpp)
+  separate_arguments(_nav_hot UNIX_COMMAND "${INSOLE_NAV_HOT_FLAGS}")  # as insole_nav's
   target_link_libraries(insole_nav_profiled PUBLIC insole_nav)
   target_compile_definitions(insole_nav_profiled PUBLIC INSOLE_NAV_PROFILE=1)
-  target_compile_options(insole_nav_profiled PRIVATE -fno-exceptions -fno-rtti)
-  add_executable(insole_fw_qemu_bench src/main_qemu_replay.cpp)
+  target_compile_options(insole_nav_profiled PRIVATE -fno-exceptions -fno-rtti ${_nav_hot})
+  # The same benchmark without the hooks: the pipeline's cost as the product runs it.
+  add_executable(insole_fw_qemu_pipeline src/main_qemu_bench.cpp)
+  target_link_libraries(insole_fw_qemu_pipeline PRIVATE insole_app_common insole_board_stm32f405 insole_board_ld_qemu
+      insole_board_semihosting insole_protocol insole_hal insole_warnings)
+  insole_firmware_image(insole_fw_qemu_pipeline)
+  add_executable(insole_fw_qemu_bench src/main_qemu_bench.cpp)
   target_link_libraries(insole_fw_qemu_bench PRIVATE insole_nav_profiled insole_app_common insole_board_stm32f405
       insole_board_ld_qemu insole_board_semihosting insole_protocol insole_hal insole_warnings)
+  # Its main calls the filter's predict on a copy; with the core's flags that copy of the
+  # template is the navigator's (the linker keeps one), so the predict stage times the same code.
+  target_compile_options(insole_fw_qemu_bench PRIVATE ${_nav_hot})
   insole_firmware_image(insole_fw_qemu_bench)
 elseif(NOT INSOLE_CORE_ONLY AND NOT INSOLE_SANITIZE)
   # The host reference of the QEMU replay (a third compile of navigator.cpp). Only the qemu label

@@ -14,6 +14,7 @@
 #include "insole/protocol/serial_link.hpp"
 #include "insole/recording/recording.hpp"
 #include "insole/world/board.hpp"
+#include "insole/world/imu_calib.hpp"
 #include "insole/world/raw_frame.hpp"
 
 #include <nlohmann/json.hpp>
@@ -73,13 +74,18 @@ Opts parse(int argc, char** argv) {
 }
 
 // The raw frames of a recording (up to `seconds` of them) and its fusion constants.
+// The robust gates' noise figures come from the recording's sensor model, as `insole replay` takes them.
 std::vector<sl::RawRecord> load_raw(const std::string& path, double seconds,
-                                    insole::nav::ArrayFusionConfig<float>* fusion) {
+                                    insole::nav::ArrayFusionConfig<float>* fusion,
+                                    insole::nav::RobustFusionConfig<float>* robust = nullptr) {
     insole::recording::RecordingReader r(path);
     if (fusion) {
         const auto j = nlohmann::json::parse(r.info().json, nullptr, false);
         if (j.is_discarded() || !j.contains("board")) die(path + ": INSOLE_INFO json has no \"board\"");
         *fusion = insole::world::fusion_config_cast<float>(insole::world::fusion_config_from_info(j["board"], path));
+        if (robust)
+            *robust = insole::world::robust_config_cast<float>(
+                insole::world::robust_config_from_info(j, static_cast<double>(insole::app::FileHeader{}.rate_mhz) * 1e-3));
     }
     std::vector<sl::RawRecord> out;
     insole::recording::Record rec;
@@ -95,7 +101,8 @@ std::vector<sl::RawRecord> load_raw(const std::string& path, double seconds,
 int board_file(const Opts& o) {
     if (o.out.empty()) die("board-file needs -o RAW.bin");
     insole::nav::ArrayFusionConfig<float> fusion;
-    const auto frames = load_raw(o.pos[0], o.seconds, &fusion);
+    insole::nav::RobustFusionConfig<float> robust;
+    const auto frames = load_raw(o.pos[0], o.seconds, &fusion, &robust);
     insole::app::FileHeader h;
     std::memcpy(h.magic, insole::app::kRawMagic, 8);
     h.record_size = sl::kRawPayload;
@@ -105,7 +112,7 @@ int board_file(const Opts& o) {
     std::uint8_t hb[insole::app::kHeaderSize];
     insole::app::encode(h, hb);
     std::memcpy(bytes.data(), hb, sizeof(hb));
-    insole::app::encode_fusion(fusion, bytes.data() + insole::app::kHeaderSize);
+    insole::app::encode_fusion(fusion, robust, bytes.data() + insole::app::kHeaderSize);
     std::uint8_t* p = bytes.data() + insole::app::kHeaderSize + insole::app::kFusionBlockSize;
     for (const auto& f : frames) {
         sl::encode(f, p);

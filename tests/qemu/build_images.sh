@@ -6,5 +6,5 @@
 #   build_images.sh SOURCE_DIR
 set -euo pipefail
 src="${1:?usage: build_images.sh SOURCE_DIR}"
-"$(dirname "$0")/cross_build.sh" "$src" "$src/build/stm32f405" insole_fw_qemu_replay insole_fw_qemu_bench \
+"$(dirname "$0")/cross_build.sh" "$src" "$src/build/stm32f405" insole_fw_qemu_replay insole_fw_qemu_bench insole_fw_qemu_pipeline \
   insole_fw_qemu_stream insole_fw_heel_qemu insole_fw_qemu_fixed

@@ -3,8 +3,8 @@
 # reference on the same simulated walk. Prints the largest pose difference and the navigator's
 # instructions per frame; fails when a position differs by more than the tolerance. With
 # --python, also checks the image's CAN output (candump via semihosting) against the host's with
-# cantools (tests/qemu/check_can.py), and runs the benchmark image (stage hooks compiled in) for
-# the per-stage instruction breakdown and the dense-vs-structured predict.
+# cantools (tests/qemu/check_can.py). The full 8-IMU pipeline's instruction counts (fusion
+# included, per-stage breakdown, dense predict) are tests/qemu/run_bench.sh's.
 #   run_replay.sh --ref BUILD/bin/insole_replay_ref [--source DIR] [--work DIR] [--seconds 60]
 #                 [--build-dir DIR] [--tolerance-m 0.001] [--python VENV/bin/python] [--bit-identical]
 # --bit-identical: every pose record must equal the host's bit for bit (the core's own
@@ -32,7 +32,7 @@ work="${work:-$(mktemp -d)}"
 mkdir -p "$work"
 
 # The cross image: configure with the preset when the build tree is missing, then bring it up to date.
-"$here/cross_build.sh" "$src" "$build" insole_fw_qemu_replay insole_fw_qemu_bench >/dev/null
+"$here/cross_build.sh" "$src" "$build" insole_fw_qemu_replay >/dev/null
 elf="$build/bin/insole_fw_qemu_replay.elf"
 
 "$ref" make -o "$work/imu.bin" --seconds "$seconds"
@@ -53,7 +53,7 @@ boot() {
 }
 # No heap in either image: nothing that could allocate is linked (malloc, sbrk, operator new).
 nm_tool="$(dirname "$(command -v arm-none-eabi-g++)")/arm-none-eabi-nm"
-for image in "$elf" "$build/bin/insole_fw_qemu_bench.elf" "$build/bin/insole_fw_heel.elf"; do
+for image in "$elf" "$build/bin/insole_fw_qemu_bench.elf" "$build/bin/insole_fw_qemu_pipeline.elf" "$build/bin/insole_fw_heel.elf"; do
   [ -f "$image" ] || continue
   heap_syms="$("$nm_tool" "$image" | awk '$3 ~ /^(_?malloc|_malloc_r|_sbrk|_sbrk_r|_Znwj|_Znaj|_Znwm|_Znam|calloc|realloc)$/ {print $3}' | tr '\n' ' ')"
   if [ -n "$heap_syms" ]; then echo "run_replay.sh: $(basename "$image") links heap functions: $heap_syms" >&2; exit 1; fi
@@ -74,22 +74,5 @@ if [ -n "$python" ]; then
   "$python" "$here/check_can.py" --dbc "$src/firmware/protocol/insole.dbc" --host "$work/can_host.candump" \
     --qemu "$work/can_qemu.candump" --poses "$work/pose_host.bin" || status=1
 
-  # Benchmark image: per-stage instructions per frame (SysTick ticks scaled by its calibration).
-  boot "$build/bin/insole_fw_qemu_bench.elf" pose_bench.bin can_bench.candump bench.log >/dev/null
-  awk 'BEGIN {n=0}
-       /calib_ticks_per_2M_instructions/ {c=$3}
-       /systick_per_frame/ {tot=$4}
-       / stage / {name[n]=$3; mean[n]=$5/1000; max[n]=$7; n++}
-       /predict_dense/ {dn=$4; sm=$6/1000; sx=$8; dm=$10/1000; dx=$12}
-       END { if (c <= 0) exit 1; k = 2e6 / c
-             printf "per-stage instructions per frame (benchmark image, hooks compiled in; mean over all frames, max of one frame):\n"
-             printf "  %-14s %8s %8s\n", "stage", "mean", "max"
-             for (i = 0; i < n; i++) { printf "  %-14s %8.0f %8.0f\n", name[i], mean[i]*k, max[i]*k; if (i > 0) s += mean[i] }
-             printf "  %-14s %8.0f %8s\n", "other", (tot - s)*k, "-"
-             printf "  %-14s %8.0f %8s   (navigator frame, without fusion, hooks included)\n", "total", tot*k, "-"
-             printf "predict on %d frames: structured mean %.0f max %.0f, dense mean %.0f max %.0f instructions: dense/structured %.2f\n", dn, sm*k, sx*k, dm*k, dx*k, (sm > 0 ? dm/sm : 0) }' \
-    "$work/bench.log" || { echo "run_replay.sh: no benchmark figures in $work/bench.log" >&2; status=1; }
-  # The hooks do not change the numerics: the benchmark image's poses equal the replay image's.
-  cmp -s "$work/pose_qemu.bin" "$work/pose_bench.bin" || { echo "run_replay.sh: benchmark image poses differ from the replay image's" >&2; status=1; }
 fi
 exit $status

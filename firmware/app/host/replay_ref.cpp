@@ -5,6 +5,7 @@
 //   insole_replay_ref run   imu.bin -o ref_pose.bin [--candump ref.candump]
 //   insole_replay_ref compare ref_pose.bin qemu_pose.bin [--tolerance-m 0.001] [--bit-identical]
 // Exit codes: 0 ok, 1 comparison above tolerance, 2 bad arguments, 3 bad input.
+#include "insole/app/raw_stream_file.hpp"
 #include "insole/app/replay_emit.hpp"
 #include "insole/app/replay_step.hpp"
 #include "insole/protocol/candump.hpp"
@@ -28,6 +29,7 @@ using namespace insole::app;
 int usage() {
     std::cerr << "usage: insole_replay_ref make -o IMU.bin [--seconds N] [--seed N] [--recording REC.lcm]\n"
                  "       insole_replay_ref run IMU.bin -o POSE.bin [--candump OUT.candump]\n"
+                 "       insole_replay_ref run-raw RAW.bin -o POSE.bin   (the benchmark image's 8-IMU pipeline)\n"
                  "       insole_replay_ref compare A.bin B.bin [--tolerance-m M] [--bit-identical]\n";
     return 2;
 }
@@ -163,6 +165,62 @@ int cmd_run(int argc, char** argv) {
     return 0;
 }
 
+// The benchmark image's pipeline on the host: INSRAW02 raw frames -> ArrayFusion<float> ->
+// Navigator<float> -> pose records (raw_replay_step, the same code).
+int cmd_run_raw(int argc, char** argv) {
+    std::string in, out;
+    for (int i = 0; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "-o" && i + 1 < argc) out = argv[++i];
+        else if (in.empty()) in = a;
+        else return usage();
+    }
+    if (in.empty() || out.empty()) return usage();
+    std::ifstream f(in, std::ios::binary);
+    const std::vector<std::uint8_t> all((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    FileHeader h;
+    if (all.size() < kHeaderSize + kFusionBlockSize) {
+        std::cerr << in << ": " << all.size() << " bytes, shorter than a raw file's header and fusion block\n";
+        return 3;
+    }
+    if (const char* bad = decode_raw_header(all.data(), h)) {
+        std::cerr << in << ": " << bad << "\n";
+        return 3;
+    }
+    namespace sl = insole::protocol::link;
+    if (all.size() != kHeaderSize + kFusionBlockSize + std::size_t(h.record_count) * sl::kRawPayload) {
+        std::cerr << in << ": " << all.size() << " bytes, header says " << h.record_count << " raw records\n";
+        return 3;
+    }
+    insole::nav::ArrayFusionConfig<float> fcfg;
+    insole::nav::RobustFusionConfig<float> rcfg;
+    decode_fusion(all.data() + kHeaderSize, fcfg, rcfg);
+    insole::nav::ArrayFusion<float> fusion(fcfg, nullptr, rcfg);
+    const insole::nav::NavConfig cfg{};
+    insole::nav::Navigator<float> nav(cfg, static_cast<double>(h.rate_mhz) * 1e-3);
+    insole::nav::NavOutput<float> state;
+    insole::nav::ImuSample<float> fused;
+    std::vector<std::uint8_t> poses(std::size_t(h.record_count) * kRecordSize);
+    const std::uint8_t* rec = all.data() + kHeaderSize + kFusionBlockSize;
+    for (std::uint32_t k = 0; k < h.record_count; ++k, rec += sl::kRawPayload) {
+        sl::RawRecord r;
+        if (!sl::decode(rec, sl::kRawPayload, r)) {
+            std::cerr << in << ": raw record " << k << " does not decode\n";
+            return 3;
+        }
+        const PoseRecord p = raw_replay_step(fusion, nav, to_nav_frame(r, r.t_us, r.frame), fused, state);
+        encode(p, poses.data() + std::size_t(k) * kRecordSize);
+    }
+    FileHeader oh;
+    std::memcpy(oh.magic, kPoseMagic, 8);
+    oh.record_count = h.record_count;
+    oh.rate_mhz = h.rate_mhz;
+    if (!write_file(out, oh, poses)) return 3;
+    std::cerr << "run-raw: " << h.record_count << " frames -> " << out << ", zupt " << nav.health().zupt_updates
+              << ", frames without a usable IMU " << fusion.counters().frames_without_imu << "\n";
+    return 0;
+}
+
 int cmd_compare(int argc, char** argv) {
     std::string a, b;
     double tol = 1e-3;
@@ -221,6 +279,7 @@ int main(int argc, char** argv) {
     try {
         if (cmd == "make") return cmd_make(argc - 2, argv + 2);
         if (cmd == "run") return cmd_run(argc - 2, argv + 2);
+        if (cmd == "run-raw") return cmd_run_raw(argc - 2, argv + 2);
         if (cmd == "compare") return cmd_compare(argc - 2, argv + 2);
     } catch (const std::exception& e) {
         std::cerr << "insole_replay_ref: " << e.what() << "\n";

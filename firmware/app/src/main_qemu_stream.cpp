@@ -15,6 +15,7 @@
 #include "insole/app/text.hpp"
 #include "insole/nav/navigator.hpp"
 #include "insole/protocol/board_link.hpp"
+#include "qemu_raw_input.hpp"
 
 #include <new>
 
@@ -32,7 +33,6 @@ constexpr std::uint32_t kHealthEvery = 400;      // 1 Hz
 constexpr std::size_t kChunk = 32;               // records per semihosting read
 
 std::uint8_t g_in[kChunk * insole::protocol::link::kRawPayload];
-std::uint8_t g_fusion_block[insole::app::kFusionBlockSize];
 alignas(insole::nav::Navigator<float>) unsigned char g_nav_storage[sizeof(insole::nav::Navigator<float>)];
 alignas(insole::nav::ArrayFusion<float>) unsigned char g_fusion_storage[sizeof(insole::nav::ArrayFusion<float>)];
 sl::BoardLink g_link;
@@ -70,19 +70,6 @@ template <typename F> bool wait_for(F done, std::uint32_t timeout_ms) {
     return true;
 }
 
-const char* parse_input(char* cmd) {
-    // argv[0] is the image name, argv[1] the input file.
-    char* p = cmd;
-    int n = 0;
-    const char* tok[2] = {};
-    while (*p != '\0' && n < 2) {
-        while (*p == ' ') *p++ = '\0';
-        if (*p == '\0') break;
-        tok[n++] = p;
-        while (*p != '\0' && *p != ' ') ++p;
-    }
-    return n >= 2 ? tok[1] : "stream_in.bin";
-}
 }  // namespace
 
 extern "C" void HardFault_Handler() { fail("hard fault", 4); }
@@ -93,21 +80,18 @@ int main() {
     g_usart.init(board::UsartPort::Usart1, kBaud, board::apb2_hz());
 
     static char cmd[256];
-    const char* in_path = sh::command_line(cmd, sizeof(cmd)) ? parse_input(cmd) : "stream_in.bin";
+    const char* in_path = "stream_in.bin";
+    if (sh::command_line(cmd, sizeof(cmd))) {
+        const char* argv[2] = {};
+        if (sh::split_command_line(cmd, argv, 2) >= 2) in_path = argv[1];
+    }
     const int in = sh::open(in_path, sh::Mode::ReadBinary);
     if (in < 0) fail("cannot open input", 2);
-    std::uint8_t hb[insole::app::kHeaderSize];
-    if (sh::read(in, hb, sizeof(hb)) != sizeof(hb)) fail("short input header", 3);
     insole::app::FileHeader h;
-    insole::app::decode(hb, insole::app::kRawMagic, h);  // false: record size differs from the replay files'
-    for (int i = 0; i < 8; ++i)
-        if (h.magic[i] != insole::app::kRawMagic[i]) fail("input is not an INSRAW01 file", 3);
-    if (h.version != insole::app::kFormatVersion || h.record_size != sl::kRawPayload)
-        fail("input version or record size does not match this image", 3);
-    if (sh::read(in, g_fusion_block, sizeof(g_fusion_block)) != sizeof(g_fusion_block)) fail("short fusion block", 3);
     insole::nav::ArrayFusionConfig<float> fcfg;
-    insole::app::decode_fusion(g_fusion_block, fcfg);
-    auto* fusion = new (g_fusion_storage) insole::nav::ArrayFusion<float>(fcfg);
+    insole::nav::RobustFusionConfig<float> rcfg;
+    if (const char* bad = read_raw_input(in, h, fcfg, rcfg)) fail(bad, 3);
+    auto* fusion = new (g_fusion_storage) insole::nav::ArrayFusion<float>(fcfg, nullptr, rcfg);
     const insole::nav::NavConfig cfg{};
     auto* nav = new (g_nav_storage) insole::nav::Navigator<float>(cfg, static_cast<double>(h.rate_mhz) * 1e-3);
 

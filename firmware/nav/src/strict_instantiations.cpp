@@ -11,8 +11,6 @@
 
 namespace insole::nav {
 
-template class ArrayFusion<float>;
-template class ArrayFusion<double>;
 template class ErrorStateEkf<float>;
 template class ErrorStateEkf<double>;
 template class ErrorStateEkf<float, CovariancePredict::Dense>;

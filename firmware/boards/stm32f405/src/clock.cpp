@@ -87,6 +87,13 @@ std::uint64_t systick_cycles() {
     }
 }
 
+std::uint64_t systick_ticks_per_2m_instructions() {
+    const std::uint64_t c0 = systick_cycles();
+    std::uint32_t n = 1'000'000;
+    __asm volatile("1: subs %0, %0, #1\n bne 1b\n" : "+r"(n) : : "cc");  // 2 instructions a turn
+    return systick_cycles() - c0;
+}
+
 void cycle_counter_enable() {
     at(scb::DEMCR) |= scb::DEMCR_TRCENA;
     at(dwt::CYCCNT) = 0;

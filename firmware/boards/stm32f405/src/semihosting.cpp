@@ -66,6 +66,18 @@ bool command_line(char* buf, std::size_t n) {
     return call(SYS_GET_CMDLINE, args) == 0;
 }
 
+int split_command_line(char* buf, const char** argv, int max) {
+    int n = 0;
+    char* p = buf;
+    while (*p != '\0' && n < max) {
+        while (*p == ' ') *p++ = '\0';
+        if (*p == '\0') break;
+        argv[n++] = p;
+        while (*p != '\0' && *p != ' ') ++p;
+    }
+    return n;
+}
+
 void exit(int status) {
     const std::uint32_t args[2] = {ADP_Stopped_ApplicationExit, static_cast<std::uint32_t>(status)};
     call(SYS_EXIT_EXTENDED, args);

@@ -1,11 +1,29 @@
-// One replay step, shared by the QEMU image and the host reference so both run exactly the same
-// code around the navigator: record -> ImuSample<float> -> Navigator<float> -> pose record.
+// One replay step, shared by the QEMU images and the host reference so both run exactly the same
+// code around the navigator: record -> ImuSample<float> -> Navigator<float> -> pose record, or
+// (benchmark image) raw 8-IMU frame -> ArrayFusion<float> -> Navigator<float> -> pose record.
 #pragma once
 
 #include "insole/app/replay_record.hpp"
+#include "insole/nav/array_fusion.hpp"
 #include "insole/nav/navigator.hpp"
+#include "insole/nav/profile.hpp"
 
 namespace insole::app {
+
+// The pose record of the navigator's output; accepted = the navigator took the sample.
+inline PoseRecord pose_record(std::int64_t t_us, const nav::NavOutput<float>& out, bool accepted) {
+    PoseRecord p;
+    p.t_us = t_us;
+    for (int i = 0; i < 3; ++i) {
+        p.pos[i] = out.pos[i];
+        p.vel[i] = out.vel[i];
+        p.euler[i] = out.euler[i];
+    }
+    p.flags = (out.stance ? kPoseStance : 0u) |
+              (out.mode == nav::NavMode::Navigating ? kPoseNavigating : 0u) |
+              (out.step_event ? kPoseStep : 0u) | (accepted ? kPoseAccepted : 0u);
+    return p;
+}
 
 inline PoseRecord replay_step(nav::Navigator<float>& navigator, const ImuRecord& in,
                               nav::NavOutput<float>& out) {
@@ -16,17 +34,21 @@ inline PoseRecord replay_step(nav::Navigator<float>& navigator, const ImuRecord&
     s.mag = nav::Vec3<float>(in.mag[0], in.mag[1], in.mag[2]);
     s.mag_valid = (in.flags & kImuMagValid) != 0;
     const bool accepted = navigator.process(s, out);
-    PoseRecord p;
-    p.t_us = in.t_us;
-    for (int i = 0; i < 3; ++i) {
-        p.pos[i] = out.pos[i];
-        p.vel[i] = out.vel[i];
-        p.euler[i] = out.euler[i];
-    }
-    p.flags = (out.stance ? kPoseStance : 0u) |
-              (out.mode == nav::NavMode::Navigating ? kPoseNavigating : 0u) |
-              (out.step_event ? kPoseStep : 0u) | (accepted ? kPoseAccepted : 0u);
-    return p;
+    return pose_record(in.t_us, out, accepted);
+}
+
+// The full 8-IMU pipeline on one raw frame. A frame without a usable accelerometer and gyroscope
+// reaches no navigator (its record is not accepted and repeats the last output); s is the fused
+// sample. The fusion is the profile's Fusion stage (timed in the benchmark image, no code elsewhere).
+inline PoseRecord raw_replay_step(nav::ArrayFusion<float>& fusion, nav::Navigator<float>& navigator,
+                                  const nav::RawArrayFrame& in, nav::ImuSample<float>& s,
+                                  nav::NavOutput<float>& out) {
+    nav::profile::begin(nav::profile::Stage::Fusion);
+    const bool fused = fusion.fuse(in, s);
+    nav::profile::end(nav::profile::Stage::Fusion);
+    const bool accepted = fused && navigator.process(s, out);
+    if (!fused) out.step_event = false;
+    return pose_record(in.t_us, out, accepted);
 }
 
 }  // namespace insole::app

@@ -29,6 +29,9 @@ void systick_start_periodic(std::uint32_t rate_hz);
 void systick_start_free_running();
 std::uint32_t systick_irq_count();
 std::uint64_t systick_cycles();  // ticks of the SysTick clock since start (both modes)
+// SysTick ticks that a loop of exactly 2 000 000 instructions takes: under QEMU's -icount every
+// instruction takes the same virtual time, so this scales ticks to instructions.
+std::uint64_t systick_ticks_per_2m_instructions();
 
 // DWT cycle counter (real silicon only; QEMU does not model it).
 void cycle_counter_enable();

@@ -19,6 +19,9 @@ long file_length(int handle);
 void write0(const char* text);  // to the host console (stdout)
 // Fills buf (NUL-terminated) with the command line; false when there is none.
 bool command_line(char* buf, std::size_t n);
+// Splits buf (a command line) in place at spaces into at most max words; returns how many.
+// argv[0] is the image name (QEMU's first -semihosting-config arg=).
+int split_command_line(char* buf, const char** argv, int max);
 [[noreturn]] void exit(int status);
 
 }  // namespace board::semihost

@@ -30,6 +30,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace insole::nav {
@@ -239,11 +240,7 @@ public:
         usage_ = FusionUsage{};
         std::uint8_t hard[kArrayImuCount] = {};
         bool accel_ok[kArrayImuCount] = {}, gyro_ok[kArrayImuCount] = {};
-        for (int i = 0; i < kArrayImuCount; ++i) {
-            hard[i] = hard_faults(in, i);
-            accel_ok[i] = (hard[i] & (kImuHealthDead | kImuHealthStuck)) == 0 && !saturated(in.accel_lsb[i]);
-            gyro_ok[i] = (hard[i] & (kImuHealthDead | kImuHealthStuck)) == 0 && !saturated(in.gyro_lsb[i]);
-        }
+        for (int i = 0; i < kArrayImuCount; ++i) hard[i] = hard_faults(in, i, accel_ok[i], gyro_ok[i]);
         // Gyro first: its fused rate feeds the accelerometers' lever-arm terms.
         Vec3<S> wv[kArrayImuCount];
         for (int i = 0; i < kArrayImuCount; ++i)
@@ -316,11 +313,15 @@ private:
     };
 
     // A register at either end of the int16 range: the axis clipped, the reading is unusable.
+    // Branch-free: v + 32767 maps INT16_MAX to 65534, INT16_MIN to 65535 (mod 2^16) and every
+    // other value below 65534.
     static bool saturated(const std::int16_t (&v)[3]) {
-        for (int a = 0; a < 3; ++a)
-            if (v[a] == INT16_MAX || v[a] == INT16_MIN) return true;
-        return false;
+        const auto clipped = [](std::int16_t x) {
+            return static_cast<unsigned>(static_cast<std::uint16_t>(static_cast<int>(x) + 32767) >= 65534u);
+        };
+        return (clipped(v[0]) | clipped(v[1]) | clipped(v[2])) != 0u;
     }
+    // Short-circuit: a live sensor's first axis nearly always differs from 0 and from its last value.
     static bool all_zero(const std::int16_t (&v)[3]) { return v[0] == 0 && v[1] == 0 && v[2] == 0; }
     static bool same(const std::int16_t (&a)[3], const std::int16_t (&b)[3]) {
         return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
@@ -341,9 +342,11 @@ private:
         return l;
     }
 
-    // Dead / stuck / saturated bits of IMU i in this frame; keeps the stuck history.
-    std::uint8_t hard_faults(const RawArrayFrame& in, int i) {
+    // Dead / stuck / saturated bits of IMU i in this frame; keeps the stuck history. accel_ok /
+    // gyro_ok: the sensor's reading is a candidate (neither dead, stuck nor saturated).
+    std::uint8_t hard_faults(const RawArrayFrame& in, int i, bool& accel_ok, bool& gyro_ok) {
         std::uint8_t h = 0;
+        accel_ok = gyro_ok = false;
         const bool alive = (in.imu_status[i] & kImuAlive) != 0;
         if (!alive || (rc_.enabled && all_zero(in.accel_lsb[i]) && all_zero(in.gyro_lsb[i]))) {
             ++counters_.imu_dead[i];
@@ -353,23 +356,26 @@ private:
         if (rc_.enabled) {
             const bool frozen = same(in.accel_lsb[i], prev_accel_[i]) && same(in.gyro_lsb[i], prev_gyro_[i]);
             stuck_run_[i] = frozen ? static_cast<std::uint16_t>(stuck_run_[i] < 60000 ? stuck_run_[i] + 1 : 60000) : 0;
-            for (int a = 0; a < 3; ++a) {
-                prev_accel_[i][a] = in.accel_lsb[i][a];
-                prev_gyro_[i][a] = in.gyro_lsb[i][a];
-            }
+            std::memcpy(prev_accel_[i], in.accel_lsb[i], sizeof(prev_accel_[i]));
+            std::memcpy(prev_gyro_[i], in.gyro_lsb[i], sizeof(prev_gyro_[i]));
             if (stuck_run_[i] + 1 >= rc_.stuck_frames) {
                 ++counters_.stuck[i];
                 h |= kImuHealthStuck;
             }
         }
-        if (saturated(in.accel_lsb[i])) {
+        const bool accel_sat = saturated(in.accel_lsb[i]);
+        const bool gyro_sat = saturated(in.gyro_lsb[i]);
+        if (accel_sat) {
             ++counters_.accel_saturated[i];
             h |= kImuHealthSaturated;
         }
-        if (saturated(in.gyro_lsb[i])) {
+        if (gyro_sat) {
             ++counters_.gyro_saturated[i];
             h |= kImuHealthSaturated;
         }
+        const bool usable = (h & kImuHealthStuck) == 0;
+        accel_ok = usable && !accel_sat;
+        gyro_ok = usable && !gyro_sat;
         return h;
     }
 
@@ -443,6 +449,9 @@ private:
                 if (!(e2 > t * t)) return 0;
             }
         }
+        // The mask in a local: a store through a uint8_t reference may alias anything, and would
+        // make the compiler reload every array of this loop after it.
+        std::uint8_t used = used_mask;
         for (int i = 0; i < kArrayImuCount; ++i) {
             if (!ok[i]) continue;
             if (track[i].excluded) {
@@ -450,9 +459,10 @@ private:
                 track[i].good = 0;
             } else {
                 track[i].over = 0;
-                set_bit(used_mask, i);
+                set_bit(used, i);
             }
         }
+        used_mask = used;
         ++fast_decisions_;
         mean = sum;
         return m;
@@ -465,8 +475,10 @@ private:
     // `dev` (may be null): each used sample's deviation from `mean`, before this frame's offset
     // update.
     int combine(const Vec3<S>* raw_v, const bool* ok, const bool* fault, const S* gate_abs, S gate_rel, Track* track,
-                std::uint32_t* gated, std::uint8_t& used_mask, Vec3<S>& mean, Vec3<S>* off, std::uint32_t* learned,
+                std::uint32_t* gated, std::uint8_t& used_mask_out, Vec3<S>& mean, Vec3<S>* off, std::uint32_t* learned,
                 bool learn, Vec3<S>* dev = nullptr) {
+        // Worked on in a local and stored once (see gate_without_median).
+        std::uint8_t used_mask = used_mask_out;
         Vec3<S> v[kArrayImuCount];
         for (int i = 0; i < kArrayImuCount; ++i)
             if (ok[i]) v[i] = raw_v[i] - off[i];
@@ -535,6 +547,7 @@ private:
             mean = centre;  // every candidate beyond its gate this frame: the median is the estimate
             n = 1;
         }
+        used_mask_out = used_mask;
         return n;
     }
 
@@ -649,5 +662,9 @@ private:
     FusionCounters counters_{};
     std::uint32_t fast_decisions_ = 0;
 };
+
+// Instantiated once, in src/array_fusion.cpp (compiled with the core's flags, like navigator.cpp).
+extern template class ArrayFusion<float>;
+extern template class ArrayFusion<double>;
 
 }  // namespace insole::nav
