@@ -57,12 +57,19 @@ def load_descriptor(name=None, path=None):
     if not os.path.isfile(path):
         avail = sorted(f[:-5] for f in os.listdir(DESCRIPTOR_DIR) if f.endswith('.json'))
         fail('%s: no such descriptor (available: %s)' % (path, ', '.join(avail)))
-    with open(path) as f:
-        try:
-            d = json.load(f)
-        except json.JSONDecodeError as e:
-            fail('%s: invalid JSON: %s' % (path, e))
+    with open(path, 'rb') as f:
+        raw = f.read()
+    try:
+        d = json.loads(raw.decode('utf-8'))
+    except UnicodeDecodeError as e:
+        fail('%s: not UTF-8 text: %s' % (path, e))
+    except (json.JSONDecodeError, RecursionError) as e:
+        fail('%s: invalid JSON: %s' % (path, e))
+    if not isinstance(d, dict):
+        fail('%s: the descriptor must be a JSON object' % path)
     d.setdefault('name', os.path.splitext(os.path.basename(path))[0])
+    if not isinstance(d['name'], str):
+        fail('%s: descriptor key "name" must be a string' % path)
     for key in ('format', 'columns', 'axis_map', 'noise'):
         if key not in d:
             fail('%s: descriptor lacks required key "%s"' % (path, key))
@@ -80,8 +87,11 @@ def axis_matrix(spec, where):
                 fail('%s: bad axis_map entry "%s" (want e.g. "+x", "-z")' % (where, s))
             m[i, 'xyz'.index(mm.group(2))] = -1.0 if mm.group(1) == '-' else 1.0
     else:
-        m = np.array(spec, dtype=float)
-        if m.shape != (3, 3):
+        try:
+            m = np.array(spec, dtype=float)
+        except (ValueError, TypeError):
+            fail('%s: axis_map must be 3 signed axes or a 3x3 matrix of numbers: %s' % (where, json.dumps(spec)[:80]))
+        if m.shape != (3, 3) or not np.isfinite(m).all():
             fail('%s: axis_map must be 3 signed axes or a 3x3 matrix' % where)
     if not np.allclose(m @ m.T, np.eye(3), atol=1e-6) or np.linalg.det(m) < 0:
         fail('%s: axis_map must be a proper rotation (orthonormal, det +1): %s' % (where, m.tolist()))
@@ -94,10 +104,91 @@ def scale_of(kind, unit, scale, where):
     return UNIT_SCALE[kind][unit] * (1.0 if scale is None else float(scale))
 
 
+def _is_num(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_int(v):
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def validate_descriptor(d, where):
+    """Check the type and range of every descriptor key the import reads (after the per-file
+    overrides), so that a wrong descriptor gets a message naming the key, not a traceback."""
+    def bad(key, want):
+        fail('%s: descriptor key "%s" must be %s (got %s)' % (where, key, want, json.dumps(d.get(key))[:80]))
+    if d.get('format') not in ('csv', 'whitespace', 'mat'):
+        bad('format', '"csv", "whitespace" or "mat"')
+    for key in ('skip_lines',):
+        if key in d and not (_is_int(d[key]) and d[key] >= 0):
+            bad(key, 'an integer >= 0')
+    if d.get('header_line') is not None and not (_is_int(d['header_line']) and d['header_line'] >= 1):
+        bad('header_line', 'null or an integer >= 1')
+    if 'header_separator' in d and d['header_separator'] is not None and not (
+            isinstance(d['header_separator'], str) and d['header_separator'] != ''):
+        bad('header_separator', 'null or a non-empty string')
+    for key, lo in (('rate_hz', 0.0), ('max_gap_s', 0.0)):
+        if key in d and d[key] is not None and not (_is_num(d[key]) and d[key] >= lo):
+            bad(key, 'a finite number >= %g' % lo)
+    if 'mag_fresh' in d and d['mag_fresh'] not in ('all', 'change'):
+        bad('mag_fresh', '"all" or "change"')
+    if not isinstance(d.get('noise'), dict):
+        bad('noise', 'an object')
+    for key in ('policy', 'checks', 'mat', 'file_overrides', 'truth', 'scoring'):
+        if key in d and not isinstance(d[key], dict):
+            bad(key, 'an object')
+    for k, v in d.get('policy', {}).items():
+        if k not in ('nan', 'duplicate', 'nonmonotonic') or v not in ('drop', 'error'):
+            fail('%s: descriptor policy "%s": "%s" (want nan/duplicate/nonmonotonic: "drop" or "error")' % (
+                where, k, v))
+    for k, v in d.get('checks', {}).items():
+        if not (_is_num(v) and v > 0):
+            fail('%s: descriptor checks "%s" must be a finite number > 0' % (where, k))
+    if 'data_key' in d.get('mat', {}) and not isinstance(d['mat']['data_key'], str):
+        fail('%s: descriptor mat "data_key" must be a string' % where)
+    cols = d.get('columns')
+    if not isinstance(cols, dict):
+        bad('columns', 'an object')
+    mat = d['format'] == 'mat'
+    def col_ref(v):
+        return (_is_int(v) and 0 <= v < 100000) or (isinstance(v, str) and v != '')
+    for what in ('time', 'accel', 'gyro', 'mag'):
+        c = cols.get(what)
+        if c is None and what in ('time', 'mag'):
+            continue
+        if not isinstance(c, dict):
+            fail('%s: descriptor columns "%s" must be an object%s' % (
+                where, what, '' if what in ('accel', 'gyro') else ' or null'))
+        if what == 'time':
+            if mat:
+                if not isinstance(c.get('key'), str):
+                    fail('%s: descriptor columns "time" needs "key" (a variable name)' % where)
+            elif not col_ref(c.get('col')):
+                fail('%s: descriptor columns "time" needs "col" (an index >= 0 or a column name)' % where)
+        else:
+            ix = c.get('cols')
+            if not (isinstance(ix, list) and len(ix) == 3 and
+                    all((_is_int(i) and 0 <= i < 100000) if mat else col_ref(i) for i in ix)):
+                fail('%s: descriptor columns "%s" needs "cols": 3 column %s' % (
+                    where, what, 'indices >= 0' if mat else 'indices >= 0 or names'))
+        unit = c.get('unit', 's' if what == 'time' else None)
+        kind = 'accel' if what == 'accel' else 'gyro' if what == 'gyro' else what
+        if not isinstance(unit, str) or unit not in UNIT_SCALE[kind]:
+            fail('%s: descriptor columns "%s" unit %s unknown (known: %s)' % (
+                where, what, json.dumps(unit), ', '.join(UNIT_SCALE[kind])))
+        if c.get('scale') is not None and not (_is_num(c['scale']) and c['scale'] != 0):
+            fail('%s: descriptor columns "%s" scale must be a finite non-zero number' % (where, what))
+
+
 def descriptor_for_file(desc, path):
     """Apply per-file overrides (desc['file_overrides'] = {glob: {key: value}})."""
     d = dict(desc)
-    for pat, over in desc.get('file_overrides', {}).items():
+    overrides = desc.get('file_overrides', {})
+    if not isinstance(overrides, dict):
+        fail('%s: descriptor key "file_overrides" must be an object' % desc['_path'])
+    for pat, over in overrides.items():
+        if not isinstance(over, dict):
+            fail('%s: descriptor file_overrides "%s" must be an object' % (desc['_path'], pat))
         if fnmatch.fnmatch(os.path.basename(path), pat):
             d.update(over)
     return d
@@ -140,8 +231,9 @@ def parse_float(tok):
     t = tok.lower().lstrip('+')
     if t in ('nan', '-nan', ''):
         return math.nan
-    if t.startswith('0x'):
-        return float(int(t, 16))
+    if t.startswith('0x') or t.startswith('-0x'):
+        v = int(t, 16)  # ValueError on a bad digit, reported as "not a number"
+        return float(v) if abs(v) < 2 ** 1000 else math.inf
     return float(tok)
 
 
@@ -232,7 +324,9 @@ def load_table(path, desc):
         for k in vals:
             out[k].append(vals[k])
         srow.append(line_no)
-    res = {k: np.array(v, dtype=float) for k, v in out.items()}
+    if not srow:
+        fail('%s: no data rows (the only row is truncated)' % path)
+    res = {k: np.array(v, dtype=float).reshape(-1, len(ix)) for (k, ix) in wanted for v in [out[k]]}
     t = res['t'][:, 0] if 't' in res else None
     return {'t': t, 'acc': res['acc'], 'gyr': res['gyr'], 'mag': res.get('mag'),
             'rows': np.array(srow, dtype=np.int64)}, stats
@@ -252,8 +346,12 @@ def stillest_window(acc, gyr, n_win):
     return i, i + n_win
 
 
-def import_file(path, desc, out_path, truth_path=None, quiet=False):
+def convert_file(path, desc):
+    """Read, clean and convert one source file (no output written): a dict with the descriptor in
+    effect for the file, the table, the kept rows, t (s, from 0), t_us, the body-frame samples,
+    the mag validity and the import report. Raises ImportError_ naming file and row."""
     desc = descriptor_for_file(desc, path)
+    validate_descriptor(desc, desc['_path'])
     where = desc['_path']
     if not os.path.isfile(path):
         fail('%s: no such file' % path)
@@ -344,7 +442,13 @@ def import_file(path, desc, out_path, truth_path=None, quiet=False):
         t = t[keep_idx] - t[keep_idx][0]
     else:
         t = np.arange(len(keep_idx)) / rate
+    if not (abs(float(t[-1])) < 1e7):
+        fail('%s: the kept samples span %.3g s: implausible time column or time unit/scale in %s' % (
+            path, float(t[-1]), where))
     period = float(np.median(np.diff(t)))
+    if not (period >= 1e-6):
+        fail('%s: median sample period %.3g s is below 1 us: wrong time unit or rate_hz in %s' % (
+            path, period, where))
     if rate <= 0:
         rate = 1.0 / period
 
@@ -405,6 +509,19 @@ def import_file(path, desc, out_path, truth_path=None, quiet=False):
         'rest_gyro_norm_rad_s': rest_gyro,
     }
 
+    return {'desc': desc, 'where': where, 'tab': tab, 'keep_idx': keep_idx, 't': t, 't_us': t_us,
+            'rows': rows, 'acc_b': acc_b, 'gyr_b': gyr_b, 'mag_valid': mag_valid, 'mag_b': mag_b,
+            'rate': rate, 'report': report, 'rest_acc_body': rest_acc_body, 'time_source': time_source}
+
+
+def import_file(path, desc, out_path, truth_path=None, quiet=False):
+    c = convert_file(path, desc)
+    desc, where, tab, keep_idx, t, t_us = c['desc'], c['where'], c['tab'], c['keep_idx'], c['t'], c['t_us']
+    rows, acc_b, gyr_b, mag_valid, mag_b, rate = c['rows'], c['acc_b'], c['gyr_b'], c['mag_valid'], c['mag_b'], c['rate']
+    report, rest_acc_body, time_source = c['report'], c['rest_acc_body'], c['time_source']
+    rows_read, n_nan, n_dup, n_nonmono = (report['rows_read'], report['dropped_nan'], report['dropped_duplicate'],
+                                          report['dropped_nonmonotonic'])
+    n_mag_nan, dropped_truncated = report['mag_nan_rows'], report['dropped_truncated']
     os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
     truth_meta = {}
     if desc.get('truth', {}).get('kind', 'none') != 'none':
@@ -429,7 +546,7 @@ def import_file(path, desc, out_path, truth_path=None, quiet=False):
     summary = ('import: %s -> %s: %d rows read, %d written, dropped %d NaN, %d duplicate, '
                '%d non-monotonic, %d truncated; %d mag-NaN; time %s, %.1f s; rest accel body %s' % (
                    os.path.basename(path), out_path, rows_read, len(t_us), n_nan, n_dup, n_nonmono,
-                   stats['dropped_truncated'], n_mag_nan, time_source, t[-1],
+                   dropped_truncated, n_mag_nan, time_source, t[-1],
                    '[%.2f %.2f %.2f]' % tuple(rest_acc_body)))
     if not quiet:
         print(summary, file=sys.stderr)
