@@ -46,7 +46,6 @@ whose distortion is not an ellipse).
                       the true heading, before and after calibration
 )";
 
-constexpr const char* kFormat = "insole-magcal/1";
 
 double interp_yaw(const std::vector<recording::TrajectoryRow>& truth, double t) {
     const auto it = std::lower_bound(truth.begin(), truth.end(), t,
@@ -88,49 +87,6 @@ nlohmann::json vec_json(const double* v, int n) {
 }
 
 }  // namespace
-
-nav::MagCalibration<double> load_mag_calibration(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw std::runtime_error(path + ": cannot open the calibration file");
-    std::ostringstream text;
-    text << in.rdbuf();
-    const auto j = nlohmann::json::parse(text.str(), nullptr, false);
-    const auto bad = [&](const std::string& why) { return std::runtime_error(path + ": invalid calibration file: " + why); };
-    if (j.is_discarded()) throw bad("not JSON");
-    if (!j.is_object() || !j.contains("format") || j["format"] != kFormat)
-        throw bad(std::string("\"format\" must be \"") + kFormat + "\"");
-    const auto numbers = [&](const char* key, std::size_t n, double* out) {
-        if (!j.contains(key) || !j[key].is_array() || j[key].size() != n) throw bad(std::string("\"") + key + "\" must be an array of " + std::to_string(n) + " numbers");
-        for (std::size_t i = 0; i < n; ++i) {
-            if (!j[key][i].is_number()) throw bad(std::string("\"") + key + "\" must hold numbers");
-            out[i] = j[key][i].get<double>();
-            if (!std::isfinite(out[i])) throw bad(std::string("\"") + key + "\" holds a non-finite value");
-        }
-    };
-    if (!j.contains("kind") || !j["kind"].is_string()) throw bad("\"kind\" must be \"planar\" or \"spatial\"");
-    const std::string kind = j["kind"].get<std::string>();
-    nav::MagCalibration<double> c;
-    if (kind == "planar") {
-        double o[2], m[4];
-        numbers("offset_ut", 2, o);
-        numbers("matrix", 4, m);
-        c.planar = true;
-        c.offset2 << o[0], o[1];
-        c.matrix2 << m[0], m[1], m[2], m[3];
-        if (!(std::fabs(c.matrix2.determinant()) > 1e-6)) throw bad("\"matrix\" is singular");
-    } else if (kind == "spatial") {
-        double o[3], m[9];
-        numbers("offset_ut", 3, o);
-        numbers("matrix", 9, m);
-        c.spatial = true;
-        c.offset3 << o[0], o[1], o[2];
-        c.matrix3 << m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8];
-        if (!(std::fabs(c.matrix3.determinant()) > 1e-9)) throw bad("\"matrix\" is singular");
-    } else {
-        throw bad("\"kind\" must be \"planar\" or \"spatial\", got \"" + kind + "\"");
-    }
-    return c;
-}
 
 int run_calibrate(const Args& argv) {
     const cli::ParsedArgs args = cli::parse_args(argv, {{"--output", true, "-o"}, {"--method", true}, {"--config", true},
@@ -234,7 +190,7 @@ int run_calibrate(const Args& argv) {
     }
 
     nlohmann::json j;
-    j["format"] = kFormat;
+    j["format"] = config::kMagCalibFormat;
     j["method"] = method;
     j["kind"] = cal.spatial ? "spatial" : "planar";
     if (cal.spatial) {

@@ -387,7 +387,7 @@ int run_replay(const Args& argv) {
     if (const auto f = args.value("--candump-out")) extras.candump = std::make_unique<CandumpSink>(*f);
     const std::uint32_t method = check_method(args.value("--method").value_or("zupt"));
     const nav::MagCalibration<double> cal =
-        args.value("--calib") ? load_mag_calibration(*args.value("--calib")) : nav::MagCalibration<double>{};
+        args.value("--calib") ? config::load_mag_calibration(*args.value("--calib")) : nav::MagCalibration<double>{};
     if (args.flag("--float") && args.flag("--double")) throw cli::UsageError("--float and --double exclude each other");
     const bool use_float = args.flag("--float");
 

@@ -120,7 +120,7 @@ std::vector<StanceRow> collect(const std::string& path, const TruthIndex* truth,
     nav::NavConfig cfg = load_config(drv.reader().info().json, path + ": INSOLE_INFO json", args);
     cfg_out = cfg;
     auto navigator = std::make_unique<nav::Navigator<double>>(cfg, drv.reader().info().nominal_rate_hz);
-    if (const auto c = args.value("--calib")) navigator->set_mag_calibration(load_mag_calibration(*c));
+    if (const auto c = args.value("--calib")) navigator->set_mag_calibration(config::load_mag_calibration(*c));
     nav::QsfDetector<double> det;  // a second detector fed with the navigator's features: its statistics
     det.configure(cfg.mag);
     std::vector<StanceRow> rows;

@@ -23,8 +23,6 @@ int run_roc(const Args& args);        // cmd_roc.cpp
 int run_mag_noise(const Args& args);  // cmd_roc.cpp
 int run_imu_calib(const Args& args);
 
-// calib.json of `insole calibrate`; throws std::runtime_error with the reason when invalid.
-nav::MagCalibration<double> load_mag_calibration(const std::string& path);
 int run_live(const Args& args);         // cmd_live.cpp
 int run_can2lcm(const Args& args);      // cmd_can2lcm.cpp
 int run_lcm_bench(const Args& args);    // replay_driver.cpp

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "insole/nav/config.hpp"
+#include "insole/nav/mag_features.hpp"
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -32,5 +33,14 @@ void apply_config_text(const std::string& text, const std::string& source, nav::
 // Overlay the "noise" object of a recording's info json (other keys are the importer's report
 // and are ignored). An empty string means no override.
 void apply_recording_noise(const std::string& info_json, const std::string& source, nav::NavConfig& cfg);
+
+// The magnetometer calibration file that `insole calibrate` writes and `--calib` reads
+// ({"format": "insole-magcal/1", "kind": "planar"|"spatial", "offset_ut": [...], "matrix": [...]}).
+inline constexpr const char* kMagCalibFormat = "insole-magcal/1";
+// Parse its text; `source` names it in messages. Throws ConfigError ("SOURCE: invalid calibration
+// file: why") on anything but a well-formed, finite, non-singular calibration.
+nav::MagCalibration<double> parse_mag_calibration(const std::string& text, const std::string& source);
+// Read the file and parse it (ConfigError also when it cannot be opened).
+nav::MagCalibration<double> load_mag_calibration(const std::string& path);
 
 }  // namespace insole::config

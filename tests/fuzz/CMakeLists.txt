@@ -14,12 +14,17 @@ set(_fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR})
 # targets.txt: one target a line with its longest input (-max_len), shared with tools/fuzz.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_fuzz_dir}/targets.txt)
 file(STRINGS ${_fuzz_dir}/targets.txt _fuzz_lines REGEX "^[^#]")
-set(_fuzz_targets "")
+set(_fuzz_targets "")     # C++ (libFuzzer)
+set(_fuzz_py_targets "")  # Python (atheris, tests/fuzz/py/fuzz_TARGET.py)
 foreach(_line IN LISTS _fuzz_lines)
-  if(NOT _line MATCHES "^([a-z0-9_]+)[ \t]+([0-9]+)[ \t]*(#.*)?$")
-    message(FATAL_ERROR "tests/fuzz/targets.txt: expected 'target max_len [# comment]', got '${_line}'")
+  if(NOT _line MATCHES "^([a-z0-9_]+)[ \t]+([0-9]+)([ \t]+python)?[ \t]*(#.*)?$")
+    message(FATAL_ERROR "tests/fuzz/targets.txt: expected 'target max_len [python] [# comment]', got '${_line}'")
   endif()
-  list(APPEND _fuzz_targets ${CMAKE_MATCH_1})
+  if(CMAKE_MATCH_3)
+    list(APPEND _fuzz_py_targets ${CMAKE_MATCH_1})
+  else()
+    list(APPEND _fuzz_targets ${CMAKE_MATCH_1})
+  endif()
   set(_max_len_${CMAKE_MATCH_1} ${CMAKE_MATCH_2})
 endforeach()
 # target -> libraries it needs
@@ -31,6 +36,7 @@ set(_libs_serial_link insole_protocol)
 set(_libs_scenario_json insole_world)
 set(_libs_board_json insole_world)
 set(_libs_config_json insole_config_json)
+set(_libs_calib_json insole_config_json insole_world)
 # replay_record includes the firmware app headers directly (header-only format + replay step).
 set(_incs_replay_record ${PROJECT_SOURCE_DIR}/firmware/app/include)
 
@@ -82,6 +88,27 @@ foreach(t IN LISTS _fuzz_targets)
                      -DSCRATCH=${CMAKE_CURRENT_BINARY_DIR}/smoke/${t} -DMAX_LEN=${_max_len_${t}} -DRUNS=20000
                      -P ${_fuzz_dir}/smoke.cmake)
     set_tests_properties(fuzz_smoke_${t} PROPERTIES LABELS fuzz TIMEOUT 60)
+  endif()
+endforeach()
+
+# Python targets (the dataset importer, tools/py): atheris from the venv. The regression replay
+# runs every committed input once (atheris, like libFuzzer, runs file arguments and exits); the
+# smoke run (label fuzz) goes with the C++ ones in the fuzz tree.
+set(_fuzz_python ${INSOLE_PYTHON})
+if(NOT _fuzz_python)
+  set(_fuzz_python ${PROJECT_SOURCE_DIR}/build/venv/bin/python)
+endif()
+foreach(t IN LISTS _fuzz_py_targets)
+  set(_py ${_fuzz_dir}/py/fuzz_${t}.py)
+  file(GLOB _inputs LIST_DIRECTORIES false ${_fuzz_dir}/regressions/${t}/* ${_fuzz_dir}/seeds/${t}/*)
+  add_test(NAME fuzz_regress_${t} COMMAND ${_fuzz_python} ${_py} ${_inputs})
+  set_tests_properties(fuzz_regress_${t} PROPERTIES LABELS "unit;fuzz-regression" TIMEOUT 120)
+  if(INSOLE_FUZZ)
+    add_test(NAME fuzz_smoke_${t}
+             COMMAND ${CMAKE_COMMAND} "-DFUZZER=${_fuzz_python};${_py}" -DSEEDS=${_fuzz_dir}/seeds/${t}
+                     -DSCRATCH=${CMAKE_CURRENT_BINARY_DIR}/smoke/${t} -DMAX_LEN=${_max_len_${t}} -DRUNS=20000
+                     -DDICT=${_fuzz_dir}/dicts/${t}.dict -P ${_fuzz_dir}/smoke.cmake)
+    set_tests_properties(fuzz_smoke_${t} PROPERTIES LABELS fuzz TIMEOUT 120)
   endif()
 endforeach()
 

@@ -23,8 +23,12 @@ endforeach()
 file(REMOVE_RECURSE "${SCRATCH}")
 file(MAKE_DIRECTORY "${SCRATCH}/corpus")
 set(ENV{ASAN_OPTIONS} "detect_leaks=1")
+set(dict_arg "")
+if(DEFINED DICT AND EXISTS "${DICT}")
+  set(dict_arg "-dict=${DICT}")
+endif()
 execute_process(
-  COMMAND "${FUZZER}" -runs=${RUNS} -seed=1 -max_len=${MAX_LEN} -rss_limit_mb=2048
+  COMMAND ${FUZZER} ${dict_arg} -runs=${RUNS} -seed=1 -max_len=${MAX_LEN} -rss_limit_mb=2048
           "-artifact_prefix=${SCRATCH}/" "${SCRATCH}/corpus" "${SEEDS}"
   RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)

@@ -67,8 +67,23 @@ nav::RobustFusionConfig<double> robust_config_from_info(const nlohmann::json& in
     return r;
 }
 
+namespace {
+ImuCalibFile imu_calibration_from_json(const nlohmann::json& j, const std::string& path,
+                                       const nav::RobustFusionConfig<double>& base);
+}  // namespace
+
 ImuCalibFile load_imu_calibration(const std::string& path, const nav::RobustFusionConfig<double>& base) {
-    const nlohmann::json j = detail::read_json_file(path);
+    return imu_calibration_from_json(detail::read_json_file(path), path, base);
+}
+
+ImuCalibFile parse_imu_calibration(const std::string& text, const std::string& source,
+                                   const nav::RobustFusionConfig<double>& base) {
+    return imu_calibration_from_json(detail::parse_json_text(text, source), source, base);
+}
+
+namespace {
+ImuCalibFile imu_calibration_from_json(const nlohmann::json& j, const std::string& path,
+                                       const nav::RobustFusionConfig<double>& base) {
     const Fields f(j, path, "");
     ImuCalibFile c;
     c.robust = base;
@@ -109,6 +124,7 @@ ImuCalibFile load_imu_calibration(const std::string& path, const nav::RobustFusi
     f.done();
     return c;
 }
+}  // namespace
 
 nlohmann::json imu_calibration_json(const ImuCalibFile& c) {
     const auto v3 = [](const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };

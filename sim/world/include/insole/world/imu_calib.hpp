@@ -29,6 +29,9 @@ nav::RobustFusionConfig<double> robust_config_from_info(const nlohmann::json& in
 // Applies FILE on top of `base` (the info-derived gates). Throws WorldError naming the file and
 // the key ("calib.json: imus[3].gyro.bias_rad_s: must be an array of 3 numbers").
 ImuCalibFile load_imu_calibration(const std::string& path, const nav::RobustFusionConfig<double>& base);
+// The same on the file's text already in memory (fuzzing); `source` names it in messages.
+ImuCalibFile parse_imu_calibration(const std::string& text, const std::string& source,
+                                   const nav::RobustFusionConfig<double>& base);
 
 nlohmann::json imu_calibration_json(const ImuCalibFile& c);
 
