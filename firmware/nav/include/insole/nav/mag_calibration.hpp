@@ -38,17 +38,17 @@ inline const char* to_string(MagCalStatus s) {
 
 namespace detail {
 
-// Mean of the k largest (sign = +1) or smallest (sign = -1) values of key(i), k <= 32.
-template <typename S, typename Key> S mean_extreme(std::size_t n, std::size_t k, S sign, Key key, S* dir2 = nullptr,
-                                                   const Vec2<S>* pts = nullptr) {
-    constexpr std::size_t kMax = 32;
-    if (k > kMax) k = kMax;
+inline constexpr std::size_t kMaxExtreme = 32;
+
+// Indices of the k (<= kMaxExtreme) largest values of key(i), i < n, into idx (in no particular
+// order); returns how many (min(k, n)). One pass, no buffer beyond the k values.
+template <typename S, typename Key> std::size_t top_k(std::size_t n, std::size_t k, Key key, std::size_t* idx) {
+    if (k > kMaxExtreme) k = kMaxExtreme;
     if (k > n) k = n;
-    S best[kMax];
-    std::size_t idx[kMax];
+    S best[kMaxExtreme] = {};
     std::size_t have = 0;
     for (std::size_t i = 0; i < n; ++i) {
-        const S v = sign * key(i);
+        const S v = key(i);
         if (have < k) {
             best[have] = v;
             idx[have] = i;
@@ -63,10 +63,18 @@ template <typename S, typename Key> S mean_extreme(std::size_t n, std::size_t k,
             idx[worst] = i;
         }
     }
+    return have;
+}
+
+// Mean of the k largest (sign = +1) or smallest (sign = -1) values of key(i), k <= 32.
+template <typename S, typename Key> S mean_extreme(std::size_t n, std::size_t k, S sign, Key key, S* dir2 = nullptr,
+                                                   const Vec2<S>* pts = nullptr) {
+    std::size_t idx[kMaxExtreme] = {};
+    const std::size_t have = top_k<S>(n, k, [&](std::size_t i) { return sign * key(i); }, idx);
     S sum = S(0);
     S c2 = S(0), s2 = S(0);
     for (std::size_t j = 0; j < have; ++j) {
-        sum += best[j];
+        sum += sign * key(idx[j]);
         if (pts) {
             using detmath::atan2;
             using detmath::cos;
@@ -111,31 +119,11 @@ MagCalStatus fit_paper(const Vec2<S>* p, std::size_t n, std::size_t n_extreme, M
     const Centred c{p, o};
     S alpha = S(0);
     // Direction of the major axis: doubled-angle mean over the n_extreme farthest points.
-    constexpr std::size_t kMax = 32;
-    Vec2<S> far_pts[kMax];
-    const std::size_t k = n_extreme > kMax ? kMax : n_extreme;
-    {
-        // Collect the farthest points' centred coordinates for the direction estimate.
-        S best[kMax];
-        std::size_t have = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-            const Vec2<S> q = c[i];
-            const S v = q.norm();
-            if (have < k) {
-                best[have] = v;
-                far_pts[have++] = q;
-                continue;
-            }
-            std::size_t worst = 0;
-            for (std::size_t j = 1; j < k; ++j)
-                if (best[j] < best[worst]) worst = j;
-            if (v > best[worst]) {
-                best[worst] = v;
-                far_pts[worst] = q;
-            }
-        }
-        detail::mean_extreme<S>(have, have, S(1), [&](std::size_t i) { return far_pts[i].norm(); }, &alpha, far_pts);
-    }
+    std::size_t far_idx[detail::kMaxExtreme] = {};
+    const std::size_t have = detail::top_k<S>(n, n_extreme, [&](std::size_t i) { return c[i].norm(); }, far_idx);
+    Vec2<S> far_pts[detail::kMaxExtreme];
+    for (std::size_t j = 0; j < have; ++j) far_pts[j] = c[far_idx[j]];
+    detail::mean_extreme<S>(have, have, S(1), [&](std::size_t i) { return far_pts[i].norm(); }, &alpha, far_pts);
     const S a = detail::mean_extreme<S>(n, n_extreme, S(1), [&](std::size_t i) { return c[i].norm(); });
     const S b = detail::mean_extreme<S>(n, n_extreme, S(-1), [&](std::size_t i) { return c[i].norm(); });
     if (!(a > S(0)) || !(b > S(0)) || !(b <= a)) return MagCalStatus::Degenerate;

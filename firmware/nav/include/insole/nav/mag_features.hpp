@@ -146,20 +146,25 @@ public:
     // uT (d_i: ImuSample::mag_dev). Sensor noise averages down by sqrt(samples); a field gradient G
     // adds |G (r_i - r_mean)|. Valid when the same >= 3 magnetometers were used all stance long.
     bool spread_valid() const {
-        int n = 0;
-        for (int i = 0; i < kMagArrayMax; ++i)
-            if ((mask_ & (1u << i)) != 0) ++n;
-        if (!(mag_n_ > 0 && mask_steady_ && n >= 3)) return false;
         using std::isfinite;
-        return isfinite(raw_spread());
+        return mask_ok() && isfinite(raw_spread());
     }
     // 0 when !spread_valid() (including a non-finite deviation).
     S spread() const {
-        if (!spread_valid()) return S(0);
-        return raw_spread();
+        if (!mask_ok()) return S(0);
+        using std::isfinite;
+        const S s = raw_spread();
+        return isfinite(s) ? s : S(0);
     }
 
 private:
+    // The same >= 3 magnetometers were used all stance long.
+    bool mask_ok() const {
+        int n = 0;
+        for (int i = 0; i < kMagArrayMax; ++i)
+            if ((mask_ & (1u << i)) != 0) ++n;
+        return mag_n_ > 0 && mask_steady_ && n >= 3;
+    }
     S raw_spread() const {
         using std::sqrt;
         S ss = S(0);
