@@ -297,10 +297,7 @@ def load_table(path, desc):
         wanted.append(('t', [column_index(names, cols['time']['col'], path, 'time')]))
     for key, what in (('acc', 'accel'), ('gyr', 'gyro'), ('mag', 'mag')):
         if cols.get(what):
-            spec = cols[what]['cols']
-            if len(spec) != 3:
-                fail('%s: descriptor %s needs 3 columns' % (desc['_path'], what))
-            wanted.append((key, [column_index(names, c, path, what) for c in spec]))
+            wanted.append((key, [column_index(names, c, path, what) for c in cols[what]['cols']]))
     ncols_expected = max(len(names) if names else 0, 1 + max(max(ix) for _, ix in wanted))
     need = 1 + max(max(ix) for _, ix in wanted)
     out = {k: [] for k, _ in wanted}
@@ -393,12 +390,10 @@ def convert_file(path, desc):
         fresh = desc.get('mag_fresh', 'all')
         if fresh == 'all':
             mag_valid = finite.copy()
-        elif fresh == 'change':
+        else:  # 'change' (validate_descriptor allows no other value)
             ch = np.ones(len(rows), dtype=bool)
             ch[1:] = np.any(mag[1:] != mag[:-1], axis=1)
             mag_valid = finite & ch
-        else:
-            fail('%s: mag_fresh must be "all" or "change"' % where)
         mag = np.where(finite[:, None], mag, 0.0)
     # duplicates: identical to the previous kept row in every value read
     sig = [acc, gyr] + ([mag] if mag is not None else []) + ([t[:, None]] if t is not None else [])
@@ -511,22 +506,17 @@ def convert_file(path, desc):
 
     return {'desc': desc, 'where': where, 'tab': tab, 'keep_idx': keep_idx, 't': t, 't_us': t_us,
             'rows': rows, 'acc_b': acc_b, 'gyr_b': gyr_b, 'mag_valid': mag_valid, 'mag_b': mag_b,
-            'rate': rate, 'report': report, 'rest_acc_body': rest_acc_body, 'time_source': time_source}
+            'rate': rate, 'report': report, 'rest_acc_body': rest_acc_body}
 
 
 def import_file(path, desc, out_path, truth_path=None, quiet=False):
     c = convert_file(path, desc)
-    desc, where, tab, keep_idx, t, t_us = c['desc'], c['where'], c['tab'], c['keep_idx'], c['t'], c['t_us']
-    rows, acc_b, gyr_b, mag_valid, mag_b, rate = c['rows'], c['acc_b'], c['gyr_b'], c['mag_valid'], c['mag_b'], c['rate']
-    report, rest_acc_body, time_source = c['report'], c['rest_acc_body'], c['time_source']
-    rows_read, n_nan, n_dup, n_nonmono = (report['rows_read'], report['dropped_nan'], report['dropped_duplicate'],
-                                          report['dropped_nonmonotonic'])
-    n_mag_nan, dropped_truncated = report['mag_nan_rows'], report['dropped_truncated']
+    desc, where, t, t_us, report = c['desc'], c['where'], c['t'], c['t_us'], c['report']
     os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
     truth_meta = {}
     if desc.get('truth', {}).get('kind', 'none') != 'none':
         truth_path = truth_path or (out_path + '.truth.csv')
-        truth_meta = write_truth(path, desc, tab, keep_idx, t, truth_path)
+        truth_meta = write_truth(path, desc, c['tab'], c['keep_idx'], t, truth_path)
     info_json = {
         'dataset': desc['name'],
         'descriptor': os.path.relpath(where, REPO) if where.startswith(REPO) else where,
@@ -541,13 +531,14 @@ def import_file(path, desc, out_path, truth_path=None, quiet=False):
     if 'best_error' in truth_meta:
         info_json['scoring'] = dict(info_json['scoring'], best_error_m=truth_meta['best_error'],
                                     trial_error_m=truth_meta['trial_error'])
-    write_log(out_path, desc['name'], os.path.basename(path), rate, info_json,
-              t_us, rows, acc_b, gyr_b, mag_valid, mag_b)
+    write_log(out_path, desc['name'], os.path.basename(path), c['rate'], info_json,
+              t_us, c['rows'], c['acc_b'], c['gyr_b'], c['mag_valid'], c['mag_b'])
     summary = ('import: %s -> %s: %d rows read, %d written, dropped %d NaN, %d duplicate, '
                '%d non-monotonic, %d truncated; %d mag-NaN; time %s, %.1f s; rest accel body %s' % (
-                   os.path.basename(path), out_path, rows_read, len(t_us), n_nan, n_dup, n_nonmono,
-                   dropped_truncated, n_mag_nan, time_source, t[-1],
-                   '[%.2f %.2f %.2f]' % tuple(rest_acc_body)))
+                   os.path.basename(path), out_path, report['rows_read'], len(t_us), report['dropped_nan'],
+                   report['dropped_duplicate'], report['dropped_nonmonotonic'], report['dropped_truncated'],
+                   report['mag_nan_rows'], report['time_source'], t[-1],
+                   '[%.2f %.2f %.2f]' % tuple(c['rest_acc_body'])))
     if not quiet:
         print(summary, file=sys.stderr)
     return info_json
