@@ -11,6 +11,10 @@ if(TARGET insole)
   add_test(NAME py_test_plots
     COMMAND ${_plots_py} -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/py/test_plots.py)
   set_tests_properties(py_test_plots PROPERTIES LABELS py TIMEOUT 300 ENVIRONMENT "INSOLE_PYTHON=${_plots_py}")
+  # The field statistics of the real-data --mag tables, on synthetic detector CSVs.
+  add_test(NAME py_test_field_stats
+    COMMAND ${_plots_py} -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/py/test_field_stats.py)
+  set_tests_properties(py_test_field_stats PROPERTIES LABELS py TIMEOUT 120)
 endif()
 
 # The Cortex-M4 images of the qemu-labelled tests, built once as their fixture (see

@@ -1,5 +1,6 @@
 """Shared helpers for the real-data drivers: locate datasets, import, replay, score."""
 import json
+import math
 import re
 import os
 import subprocess
@@ -9,6 +10,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, '..', '..'))
 sys.path.insert(0, os.path.join(REPO, 'tools', 'py', 'insole_tools'))
 import score  # noqa: E402
+import field_stats  # noqa: E402
 
 SKIP = 77
 
@@ -125,9 +127,29 @@ def mag_axis_check(det_csv):
     dm, dg = wrap(np.diff(v['psi_mag'])), wrap(np.diff(v['psi_gyro']))
     turn = np.abs(dg) > np.radians(20)  # only real turns say anything about the sign
     slope = float(np.sum(dm[turn] * dg[turn]) / np.sum(dg[turn] ** 2)) if turn.sum() >= 2 else float('nan')
-    return {'stances': int(a.size), 'valid': int(v.size), 'incl_deg': float(np.degrees(np.median(v['incl']))),
-            'field_ut': float(np.median(v['mag_ut'])), 'field_iqr_ut': float(np.subtract(*np.percentile(v['mag_ut'], [75, 25]))),
-            'turn_slope': slope, 'turns': int(turn.sum())}
+    out = {'stances': int(a.size), 'valid': int(v.size), 'incl_deg': float(np.degrees(np.median(v['incl']))),
+           'field_ut': float(np.median(v['mag_ut'])), 'field_iqr_ut': float(np.subtract(*np.percentile(v['mag_ut'], [75, 25]))),
+           'turn_slope': slope, 'turns': int(turn.sum())}
+    # How quasi-static the field was, against the detector's own noise figures (field_stats.py).
+    sm, si = detector_sigmas()
+    out.update(field_stats.field_stats(det_csv, 0.0, sm, si))
+    return out
+
+
+_SIGMAS = []
+
+
+def detector_sigmas():
+    """(sigma_m uT, sigma_I rad) of the proposed GLRT the replays run with: `insole config --dump`,
+    with INSOLE_MAG_CONFIG overlaid as the replays do."""
+    if not _SIGMAS:
+        b = insole_bin()
+        cmd = ([sys.executable, b] if b.endswith('.py') else [b]) + ['config', '--dump']
+        if os.environ.get('INSOLE_MAG_CONFIG'):
+            cmd += ['--config', os.environ['INSOLE_MAG_CONFIG']]
+        mag = json.loads(run(cmd).stdout)['mag']
+        _SIGMAS.extend([mag['sigma_mag_ut'], mag['sigma_incl_rad']])
+    return _SIGMAS[0], _SIGMAS[1]
 
 
 def mag_compare(rec, wd, zupt_traj, metric, methods=('proposed', 'qsf', 'iqsf')):
@@ -169,7 +191,8 @@ def skip_if_aid_idle(rows):
 
 def mag_table(rows, label):
     """Prints the zupt / proposed / qsf / iqsf table; returns (all within 5 %, mean better or equal)."""
-    cols = ['trial', 'calibration', 'zupt', 'proposed', 'qsf', 'iqsf', 'ratio', 'updates', 'incl_deg', 'turn_slope']
+    cols = ['trial', 'calibration', 'zupt', 'proposed', 'qsf', 'iqsf', 'ratio', 'updates', 'incl_deg', 'turn_slope',
+            'dm_ut', 'dI_deg', 'qs_pairs_pct', 'scatter_deg']
     out = []
     for r in rows:
         ax = r.get('axes', {})
@@ -178,10 +201,17 @@ def mag_table(rows, label):
                     'qsf': '%.3f' % r['qsf'] if 'qsf' in r else '-', 'iqsf': '%.3f' % r['iqsf'] if 'iqsf' in r else '-',
                     'ratio': '%.3f' % r['ratio'],
                     'updates': r.get('updates', 0), 'incl_deg': '%.1f' % ax.get('incl_deg', float('nan')),
-                    'turn_slope': '%.2f' % ax.get('turn_slope', float('nan'))})
+                    'turn_slope': '%.2f' % ax.get('turn_slope', float('nan')),
+                    'dm_ut': '%.2f' % ax.get('dm_ut', float('nan')), 'dI_deg': '%.2f' % ax.get('dI_deg', float('nan')),
+                    'qs_pairs_pct': '%.1f' % ax.get('qs_pairs_pct', float('nan')),
+                    'scatter_deg': '%.1f' % ax.get('scatter_deg', float('nan'))})
     print('\nmagnetic heading aid (%s; lower is better; ratio = proposed / zupt; calibration: insole calibrate '
           '--method ellipse on the recording itself):' % label)
     table(out, cols)
+    sm, si = detector_sigmas()
+    print('  dm_ut, dI_deg: median step-to-step |d|m|| and |dI|; qs_pairs_pct: stance pairs with both under twice '
+          'the GLRT sigmas (%.2f uT, %.2f deg); scatter_deg: stance magnetic heading vs INS heading after a '
+          'hindsight hard-iron circle fit, robust std (tools/py/insole_tools/field_stats.py)' % (sm, math.degrees(si)))
     for r in rows:
         if r['calibration'] != 'ok':
             print('  %s: calibration %s' % (r['trial'], r['calib_note']))
