@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <new>
 #include <vector>
 
 namespace nav = insole::nav;
@@ -182,6 +183,29 @@ template <typename S> void check_stance_spread() {
 TEST(StanceMagAccumulator, SpreadOfStanceMeans) {
     check_stance_spread<float>();
     check_stance_spread<double>();
+}
+
+// A freshly constructed accumulator is empty without a reset(): the navigator can start in a
+// stance and add to it before any reset. Built in memory filled with 0xFF bytes (NaN as floats),
+// so a sum the constructor leaves indeterminate shows as a NaN spread.
+template <typename S> void check_constructed_empty() {
+    alignas(nav::StanceMagAccumulator<S>) unsigned char buf[sizeof(nav::StanceMagAccumulator<S>)];
+    std::memset(buf, 0xFF, sizeof buf);
+    auto* acc = new (buf) nav::StanceMagAccumulator<S>;  // default-initialised, as a member is
+    nav::ImuSample<S> in;
+    in.mag_valid = true;
+    in.mag = nav::Vec3<S>(S(20), S(0), S(45));
+    in.mag_mask = 0x07;
+    for (int i = 0; i < 3; ++i) in.mag_dev[i] = nav::Vec3<S>(S(0.1) * S(i), S(0), S(0));
+    acc->add(in);
+    ASSERT_TRUE(acc->spread_valid());
+    EXPECT_NEAR(static_cast<double>(acc->spread()), std::sqrt((0.0 + 0.01 + 0.04) / 3.0), 1e-6);
+    EXPECT_NEAR(static_cast<double>(acc->mean_mag().z()), 45.0, 1e-6);
+    acc->~StanceMagAccumulator<S>();
+}
+TEST(StanceMagAccumulator, ConstructedEmpty) {
+    check_constructed_empty<float>();
+    check_constructed_empty<double>();
 }
 
 // ArrayFusion emits each used magnetometer's deviation from the fused mean (before the relative

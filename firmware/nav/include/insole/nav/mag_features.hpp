@@ -116,6 +116,10 @@ template <typename S> void heading_features(const Vec3<S>& h, S declination, Mag
 // magnetometer sample, the mean specific force over every stance frame.
 template <typename S> class StanceMagAccumulator {
 public:
+    // Eigen's fixed vectors are not zeroed by their default constructor: the per-magnetometer
+    // sums must be, or the first stance (when navigation starts in one, without the reset at
+    // a stance's first sample) reads indeterminate values.
+    StanceMagAccumulator() { reset(); }
     void reset() {
         mag_sum_.setZero();
         acc_sum_.setZero();
@@ -179,7 +183,7 @@ private:
 
     Vec3<S> mag_sum_ = Vec3<S>::Zero();
     Vec3<S> acc_sum_ = Vec3<S>::Zero();
-    Vec3<S> dev_sum_[kMagArrayMax] = {};
+    Vec3<S> dev_sum_[kMagArrayMax];  // zeroed by the constructor's reset()
     std::uint8_t mask_ = 0;
     bool mask_steady_ = true;
     std::uint32_t mag_n_ = 0;
