@@ -15,6 +15,14 @@ add_test(NAME fixed_point_agreement_mall
     --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/mall --loops ${_fixed_loops})
 set_tests_properties(fixed_point_agreement_mall PROPERTIES LABELS unit TIMEOUT 300
   FIXTURES_SETUP insole_fixed_vectors)
+# The same with the optional fourth GLRT term on (the array-gradient spread; off by default), at
+# a sigma_grad (0.034 uT, the mall's labelled figure) where it moves T by ~1-4 on many steps.
+add_test(NAME fixed_point_agreement_mall_gradient
+  COMMAND bash ${fixed_script} --insole $<TARGET_FILE:insole> --agree $<TARGET_FILE:insole_fixed_agree>
+    --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/mall_gradient --loops ${_fixed_loops}
+    --config ${CMAKE_CURRENT_SOURCE_DIR}/gradient_on.json)
+set_tests_properties(fixed_point_agreement_mall_gradient PROPERTIES LABELS unit TIMEOUT 300
+  FIXTURES_SETUP insole_fixed_vectors_gradient)
 
 find_program(INSOLE_QEMU_ARM qemu-system-arm)
 find_program(INSOLE_ARM_GXX arm-none-eabi-g++)
@@ -24,4 +32,9 @@ if(INSOLE_QEMU_ARM AND INSOLE_ARM_GXX)
       --vectors ${CMAKE_CURRENT_BINARY_DIR}/mall/mall_fixed.bin)
   set_tests_properties(qemu_fixed_point_agreement_mall PROPERTIES LABELS qemu TIMEOUT 900
     FIXTURES_REQUIRED "insole_fixed_vectors;insole_m4_images")
+  add_test(NAME qemu_fixed_point_agreement_mall_gradient
+    COMMAND bash ${fixed_script} --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/qemu_gradient
+      --vectors ${CMAKE_CURRENT_BINARY_DIR}/mall_gradient/mall_fixed.bin)
+  set_tests_properties(qemu_fixed_point_agreement_mall_gradient PROPERTIES LABELS qemu TIMEOUT 900
+    FIXTURES_REQUIRED "insole_fixed_vectors_gradient;insole_m4_images")
 endif()

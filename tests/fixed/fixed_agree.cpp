@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
         bool have_prev = false, pending_reset = false;
         std::int64_t prev_t = 0, first_t = 0;
         std::uint32_t missing_seen = 0;
-        double max_rel_shoe = 0.0, max_rel_th = 0.0, max_rel_glrt = 0.0;  // fixed against float
+        double max_rel_shoe = 0.0, max_rel_th = 0.0, max_rel_glrt = 0.0, max_rel_grad = 0.0;  // fixed against float
         insole::recording::Record rec;
         nav::ImuSample<float> in;
         nav::NavOutput<float> out;
@@ -210,14 +210,22 @@ int main(int argc, char** argv) {
             st.psi_g = fx::angle_bam(static_cast<double>(out.gyro_heading));
             st.incl = fx::angle_bam(static_cast<double>(out.mag_inclination));
             st.mag = fx::mag_q(static_cast<double>(out.mag_magnitude));
-            const nav::QsfDecision<float> df = qsf_f.push(out.mag_heading, out.gyro_heading, out.mag_inclination, out.mag_magnitude);
-            const fx::QsfDecisionFx dx = qsf_x.push(st.psi_mag, st.psi_g, st.incl, st.mag);
+            st.spread = fx::mag_q(static_cast<double>(out.mag_spread));
+            st.spread_valid = out.mag_spread_valid;
+            const nav::QsfDecision<float> df = qsf_f.push(out.mag_heading, out.gyro_heading, out.mag_inclination,
+                                                          out.mag_magnitude, out.mag_spread, out.mag_spread_valid);
+            const fx::QsfDecisionFx dx = qsf_x.push(st.psi_mag, st.psi_g, st.incl, st.mag, st.spread, st.spread_valid);
             c_step_nav.add(df.proposed, out.det_proposed);
             c_prop.add(df.proposed, dx.proposed);
             if (df.ready && df.glrt > 0.01f) {
                 const double e = std::fabs(fx::stat_to_double(dx.glrt_q16) - static_cast<double>(df.glrt)) /
                                  static_cast<double>(df.glrt);
                 if (e > max_rel_glrt) max_rel_glrt = e;
+            }
+            if (df.ready && df.glrt_grad > 0.01f) {
+                const double e = std::fabs(fx::stat_to_double(dx.glrt_grad_q16) - static_cast<double>(df.glrt_grad)) /
+                                 static_cast<double>(df.glrt_grad);
+                if (e > max_rel_grad) max_rel_grad = e;
             }
             if (df.ready) {
                 ++ready;
@@ -273,7 +281,8 @@ int main(int argc, char** argv) {
         std::printf("QSF / iQSF fixed vs float: %.4f %% / %.4f %% of steps; float GLRT vs the navigator's: %.4f %%\n",
                     100.0 * c_qsf.frac(), 100.0 * c_iqsf.frac(), 100.0 * c_step_nav.frac());
         std::printf("largest relative difference fixed - float: SHOE statistic %.2e, adaptive threshold %.2e, "
-                    "GLRT statistic %.2e\n", max_rel_shoe, max_rel_th, max_rel_glrt);
+                    "GLRT statistic %.2e, gradient term %.2e (%s)\n", max_rel_shoe, max_rel_th, max_rel_glrt,
+                    max_rel_grad, cfg.mag.gradient_term ? "in T" : "computed, not in T");
         std::fflush(stdout);
         const bool pass = c_shoe.frac() >= min_samples && c_prop_ready.frac() >= min_steps && ready > 0 &&
                           c_shoe_nav.agree == c_shoe_nav.n && c_step_nav.agree == c_step_nav.n;

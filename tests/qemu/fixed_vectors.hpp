@@ -2,12 +2,14 @@
 // Cortex-M4 image `insole_fw_qemu_fixed` reads over semihosting. Little-endian, byte-wise, no
 // padding assumptions; freestanding (<cstdint> only).
 //
-//   header (192 B): magic "INSFXV01", u32 samples, u32 steps, u32 reserved, then 20 doubles
+//   header (208 B): magic "INSFXV02", u32 samples, u32 steps, u32 reserved, then 22 doubles
 //                   (IEEE bits as u64): the ShoeConfig, rate and gravity, the MagConfig fields used
+//                   (gradient_term as 0/1 and sigma_grad_ut last)
 //   sample (32 B):  i32 accel[3] Q20, i32 gyro[3] Q24, u32 dt_us, u8 flags, 3 pad
 //                   flags bit0 host float stance, bit1 host fixed stance
 //   step   (32 B):  i32 psi_mag, psi_g, incl (binary angles), mag (Q16 uT), u64 host fixed T (Q16),
-//                   u8 flags, 7 pad; flags bit0 reset the window before this step (a stance without
+//                   u8 flags, u8 spread valid (bit0), 2 pad, i32 spread (Q16 uT, the gradient
+//                   term's input); flags bit0 reset the window before this step (a stance without
 //                   usable magnetic data came first), bit1 float ready, bit2 float proposed,
 //                   bit3 float qsf, bit4 float iqsf, bit5 fixed proposed, bit6 fixed qsf,
 //                   bit7 fixed iqsf
@@ -19,9 +21,9 @@
 
 namespace insole::fxv {
 
-constexpr std::uint32_t kHeaderSize = 192;
+constexpr std::uint32_t kHeaderSize = 208;
 constexpr std::uint32_t kRecordSize = 32;
-constexpr char kMagic[8] = {'I', 'N', 'S', 'F', 'X', 'V', '0', '1'};
+constexpr char kMagic[8] = {'I', 'N', 'S', 'F', 'X', 'V', '0', '2'};
 
 struct Header {
     std::uint32_t samples = 0, steps = 0;
@@ -36,8 +38,10 @@ struct SampleRec {
 };
 struct StepRec {
     std::int32_t psi_mag = 0, psi_g = 0, incl = 0, mag = 0;
+    std::int32_t spread = 0;    // Q16 uT, the gradient term's input
     std::uint64_t glrt_q16 = 0;
     std::uint8_t flags = 0;
+    bool spread_valid = false;
 };
 
 inline void put_u32(std::uint8_t* p, std::uint32_t v) {
@@ -99,6 +103,10 @@ template <typename F> void each_double(Header& h, F&& f) {
     f(h.mag.qsf_mag_rate_ut);
     f(h.mag.iqsf_heading_rate_rad);
     f(h.mag.iqsf_gyro_rate_rad);
+    double grad = h.mag.gradient_term ? 1.0 : 0.0;
+    f(grad);
+    h.mag.gradient_term = grad != 0.0;
+    f(h.mag.sigma_grad_ut);
 }
 
 inline void encode(Header h, std::uint8_t* p) {
@@ -148,7 +156,9 @@ inline void encode(const StepRec& r, std::uint8_t* p) {
     put_i32(p + 12, r.mag);
     put_u64(p + 16, r.glrt_q16);
     p[24] = r.flags;
-    for (int i = 25; i < 32; ++i) p[i] = 0;
+    p[25] = r.spread_valid ? 1u : 0u;
+    p[26] = p[27] = 0;
+    put_i32(p + 28, r.spread);
 }
 inline void decode(const std::uint8_t* p, StepRec& r) {
     r.psi_mag = get_i32(p);
@@ -157,6 +167,8 @@ inline void decode(const std::uint8_t* p, StepRec& r) {
     r.mag = get_i32(p + 12);
     r.glrt_q16 = get_u64(p + 16);
     r.flags = p[24];
+    r.spread_valid = (p[25] & 1u) != 0;
+    r.spread = get_i32(p + 28);
 }
 
 }  // namespace insole::fxv

@@ -156,7 +156,7 @@ int main() {
                 g_qsf_f.reset();
             }
             std::uint64_t a = board::systick_cycles();
-            const fx::QsfDecisionFx dx = g_qsf_x.push(r.psi_mag, r.psi_g, r.incl, r.mag);
+            const fx::QsfDecisionFx dx = g_qsf_x.push(r.psi_mag, r.psi_g, r.incl, r.mag, r.spread, r.spread_valid);
             std::uint64_t b = board::systick_cycles();
             t_qsf_x.sum += b - a;
             ++t_qsf_x.n;
@@ -164,7 +164,8 @@ int main() {
             a = board::systick_cycles();
             const insole::nav::QsfDecision<float> df =
                 g_qsf_f.push(static_cast<float>(r.psi_mag) * to_rad, static_cast<float>(r.psi_g) * to_rad,
-                             static_cast<float>(r.incl) * to_rad, static_cast<float>(r.mag) * 0x1p-16f);
+                             static_cast<float>(r.incl) * to_rad, static_cast<float>(r.mag) * 0x1p-16f,
+                             static_cast<float>(r.spread) * 0x1p-16f, r.spread_valid);
             b = board::systick_cycles();
             t_qsf_f.sum += b - a;
             ++t_qsf_f.n;

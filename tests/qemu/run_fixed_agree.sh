@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
 # Fixed-point detectors against the float ones on the simulated mall.
 #   run_fixed_agree.sh --insole BIN --agree BIN [--source DIR] [--work DIR] [--loops 3] [--seed 1]
-#                      [--qemu] [--build-dir DIR] [--vectors FILE]
+#                      [--qemu] [--build-dir DIR] [--vectors FILE] [--config PARAMS.json]
 # Simulates the mall (its first LOOPS loops; 3 = the whole scenario), runs insole_fixed_agree on
 # the host (asserts >= 99.9 % agreement of the SHOE decisions over samples and of the proposed
 # GLRT over steps), and with --qemu replays the same vectors on the Cortex-M4 image
 # insole_fw_qemu_fixed under qemu-system-arm -M netduinoplus2, which asserts the same bounds and
 # bit-identity of its fixed-point decisions with the host's. --vectors FILE: skip the simulation and
-# the host check and replay FILE (written by an earlier run) on the Cortex-M4.
+# the host check and replay FILE (written by an earlier run) on the Cortex-M4. --config: detector
+# parameters for both (e.g. the gradient term on); the vectors carry them to the Cortex-M4.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 src="$(cd "$here/../.." && pwd)"
-insole="" agree="" work="" loops=3 seed=1 qemu=0 build="" vectors=""
+insole="" agree="" work="" loops=3 seed=1 qemu=0 build="" vectors="" config=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --insole) insole="$2"; shift 2 ;;
@@ -23,6 +24,7 @@ while [ $# -gt 0 ]; do
     --qemu) qemu=1; shift ;;
     --build-dir) build="$2"; shift 2 ;;
     --vectors) vectors="$2"; shift 2 ;;
+    --config) config=(--config "$2"); shift 2 ;;
     *) echo "run_fixed_agree.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -40,7 +42,7 @@ sed "s/\"loops\": 3,/\"loops\": $loops,/" "$src/sim/scenarios/mall.json" > "$sce
 grep -q "\"loops\": $loops," "$scen" || { echo "run_fixed_agree.sh: could not set loops in mall.json" >&2; exit 1; }
 "$insole" sim "$scen" -o "$work/mall.lcm" --seed "$seed" 2>&1 | grep -v '% simulated' || true
 [ -s "$work/mall.lcm" ] || { echo "run_fixed_agree.sh: insole sim wrote no recording" >&2; exit 1; }
-"$agree" "$work/mall.lcm" --export "$work/mall_fixed.bin"
+"$agree" "$work/mall.lcm" --export "$work/mall_fixed.bin" "${config[@]}"
 fi
 [ "$qemu" = 1 ] || exit 0
 

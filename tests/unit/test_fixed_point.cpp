@@ -94,23 +94,30 @@ TEST(FixedPoint, ShoeSaturatesOnExtremeInput) {
     EXPECT_LT(xd.statistic(), 1e9);
 }
 
+// The float and the fixed-point GLRT, configured alike, and the noise of a synthetic walk.
+struct GlrtPair {
+    nav::QsfDetector<double> f;
+    fx::QsfDetectorFx x;
+    std::mt19937 rng;
+    std::normal_distribution<double> normal{0.0, 1.0};
+    GlrtPair(const nav::MagConfig& c, unsigned seed) : rng(seed) {
+        f.configure(c);
+        x.configure(c);
+    }
+    double n() { return normal(rng); }
+};
+
 TEST(FixedPoint, GlrtAgreesWithFloatAcrossTheWrap) {
-    nav::MagConfig cfg;
-    nav::QsfDetector<double> fd;
-    fx::QsfDetectorFx xd;
-    fd.configure(cfg);
-    xd.configure(cfg);
-    std::mt19937 rng(3);
-    std::normal_distribution<double> n(0.0, 1.0);
+    GlrtPair d{nav::MagConfig{}, 3};
     int agree = 0, passed = 0;
     double psi_g = 3.0;
     for (int k = 0; k < 2000; ++k) {
-        psi_g = nav::wrap_pi(psi_g + 0.3 * n(rng));  // turning, through +-pi many times
+        psi_g = nav::wrap_pi(psi_g + 0.3 * d.n());  // turning, through +-pi many times
         const bool disturbed = (k / 20) % 3 == 0;
-        const double psi_m = nav::wrap_pi(psi_g + 0.2 + (disturbed ? 0.2 * n(rng) : 0.02 * n(rng)));
-        const double incl = 1.1 + 0.005 * n(rng), mag = 48.0 + (disturbed ? 3.0 : 0.3) * n(rng);
-        const auto a = fd.push(psi_m, psi_g, incl, mag);
-        const auto b = xd.push(fx::angle_bam(psi_m), fx::angle_bam(psi_g), fx::angle_bam(incl), fx::mag_q(mag));
+        const double psi_m = nav::wrap_pi(psi_g + 0.2 + (disturbed ? 0.2 : 0.02) * d.n());
+        const double incl = 1.1 + 0.005 * d.n(), mag = 48.0 + (disturbed ? 3.0 : 0.3) * d.n();
+        const auto a = d.f.push(psi_m, psi_g, incl, mag);
+        const auto b = d.x.push(fx::angle_bam(psi_m), fx::angle_bam(psi_g), fx::angle_bam(incl), fx::mag_q(mag));
         EXPECT_EQ(a.ready, b.ready);
         agree += (a.proposed == b.proposed && a.qsf == b.qsf && a.iqsf == b.iqsf) ? 1 : 0;
         passed += a.proposed ? 1 : 0;
@@ -120,6 +127,46 @@ TEST(FixedPoint, GlrtAgreesWithFloatAcrossTheWrap) {
     }
     EXPECT_GT(passed, 200);
     EXPECT_GE(agree, 1998);
+}
+
+// The optional fourth term (array-gradient spread): computed in both whether on or off, in T only
+// when on, and a stance without a spread contributes nothing.
+TEST(FixedPoint, GlrtGradientTermAgreesWithFloat) {
+    for (const bool on : {false, true}) {
+        nav::MagConfig cfg;
+        cfg.gradient_term = on;
+        cfg.sigma_grad_ut = 0.05;
+        GlrtPair d{cfg, 5};
+        int agree = 0, flipped = 0;
+        double psi_g = 0.5;
+        for (int k = 0; k < 2000; ++k) {
+            psi_g = nav::wrap_pi(psi_g + 0.2 * d.n());
+            const double psi_m = nav::wrap_pi(psi_g + 0.1 + 0.01 * d.n());
+            const double incl = 1.1 + 0.002 * d.n(), mag = 48.0 + 0.1 * d.n();
+            // A quiet field whose gradient changes in bursts; every 7th stance has no spread.
+            const bool burst = (k / 15) % 2 == 0, has_spread = k % 7 != 0;
+            const double spread = 0.6 + (burst ? 0.15 : 0.005) * d.n();
+            const auto a = d.f.push(psi_m, psi_g, incl, mag, spread, has_spread);
+            const auto b = d.x.push(fx::angle_bam(psi_m), fx::angle_bam(psi_g), fx::angle_bam(incl), fx::mag_q(mag),
+                                    fx::mag_q(spread), has_spread);
+            ASSERT_EQ(a.ready, b.ready);
+            agree += a.proposed == b.proposed ? 1 : 0;
+            if (!a.ready) continue;
+            // The spread's steps in the quiet phase are ~300 LSB of Q16 uT: 1e-3 relative.
+            EXPECT_NEAR(fx::stat_to_double(b.glrt_grad_q16), a.glrt_grad, 1e-3 * a.glrt_grad + 1e-4) << k;
+            EXPECT_NEAR(fx::stat_to_double(b.glrt_q16), a.glrt, 1e-3 * a.glrt + 1e-4) << k;
+            // The term's share of T: all of it when on, none when off.
+            const double three = fx::stat_to_double(b.glrt_q16) - (on ? fx::stat_to_double(b.glrt_grad_q16) : 0.0);
+            flipped += (three < cfg.gamma) != b.proposed ? 1 : 0;
+        }
+        EXPECT_GE(agree, 1998) << "gradient term " << on;
+        // On, the bursts must fail steps the three terms alone pass; off, none.
+        if (on) {
+            EXPECT_GT(flipped, 100);
+        } else {
+            EXPECT_EQ(flipped, 0);
+        }
+    }
 }
 
 }  // namespace

@@ -12,7 +12,8 @@
 //   angles           int32 binary angle (BAM): 2^32 = one turn, so [-2^31, 2^31) = [-pi, pi);
 //                    differences are taken modulo one turn, which *is* wrap_pi (the one place
 //                    where modular arithmetic is intended)
-//   field magnitude  int32 Q16 uT      clamped to [0, 32767] uT
+//   field magnitude  int32 Q16 uT      clamped to [0, 32767] uT (also the array's magnetometer
+//                                      spread of the optional gradient term)
 //   statistics       uint64 Q16 (T * 65536), saturating at UINT64_MAX
 //   thresholds       log2 domain int64 Q32 for the adaptive SHOE threshold (exact exponential
 //                    decay, power law as a product), linear uint64 Q16 otherwise
@@ -284,7 +285,8 @@ private:
 
 struct QsfDecisionFx {
     bool ready = false, qsf = false, iqsf = false, proposed = false;
-    std::uint64_t glrt_q16 = 0;
+    std::uint64_t glrt_q16 = 0;       // T, with the gradient term when MagConfig::gradient_term
+    std::uint64_t glrt_grad_q16 = 0;  // the gradient term alone, computed even when disabled
 };
 
 class QsfDetectorFx {
@@ -299,6 +301,8 @@ public:
         k_psi_ = make_scale(rad_per_bam * rad_per_bam / (c.sigma_psi_rad * c.sigma_psi_rad) / wd * q);
         k_incl_ = make_scale(rad_per_bam * rad_per_bam / (c.sigma_incl_rad * c.sigma_incl_rad) / wd * q);
         k_mag_ = make_scale(1.0 / (q * q) / (c.sigma_mag_ut * c.sigma_mag_ut) / wd * q);
+        k_grad_ = make_scale(1.0 / (q * q) / (c.sigma_grad_ut * c.sigma_grad_ut) / wd * q);
+        grad_on_ = c.gradient_term;
         gamma_q_ = static_cast<std::uint64_t>(to_int_sat(c.gamma * q, 0, INT64_MAX));
         qsf_mag_ = to_int_sat(c.qsf_mag_rate_ut * q, 0, INT64_MAX);
         iqsf_psi_ = to_int_sat(c.iqsf_heading_rate_rad / rad_per_bam, 0, INT64_MAX);
@@ -311,20 +315,24 @@ public:
     }
     std::uint32_t window() const { return w_; }
 
-    // One valid stance: binary angles psi_mag, psi_g, incl; |m| in Q16 uT.
-    QsfDecisionFx push(std::int32_t psi_mag, std::int32_t psi_g, std::int32_t incl, std::int32_t mag) {
+    // One valid stance: binary angles psi_mag, psi_g, incl; |m| and the array's magnetometer
+    // spread in Q16 uT (spread_valid false when the stance has none), as QsfDetector::push.
+    QsfDecisionFx push(std::int32_t psi_mag, std::int32_t psi_g, std::int32_t incl, std::int32_t mag,
+                       std::int32_t spread = 0, bool spread_valid = false) {
         Step& s = ring_[head_];
         s.psi_mag = psi_mag;
         s.psi_g = psi_g;
         s.incl = incl;
         s.mag = mag;
+        s.spread = spread;
+        s.spread_valid = spread_valid;
         head_ = (head_ + 1u) % kRing;
         if (n_ < kRing) ++n_;
         QsfDecisionFx d;
         if (n_ < w_ + 1u) return d;
         d.ready = true;
         bool qsf = true, iqsf = true;
-        std::uint64_t t = 0;
+        std::uint64_t t = 0, tg = 0;
         for (std::uint32_t k = 0; k < w_; ++k) {
             const Step& cur = at(k);
             const Step& prev = at(k + 1u);
@@ -336,10 +344,16 @@ public:
             t = add_sat(t, mul_scale(sq(dk), k_psi_));
             t = add_sat(t, mul_scale(sq(dincl), k_incl_));
             t = add_sat(t, mul_scale(sq(dmag), k_mag_));
+            if (cur.spread_valid && prev.spread_valid) {
+                const std::int64_t g = static_cast<std::int64_t>(cur.spread) - prev.spread;
+                tg = add_sat(tg, mul_scale(sq(g), k_grad_));
+            }
             const bool mag_ok = abs64(dmag) < qsf_mag_;
             if (!mag_ok) qsf = false;
             if (!(mag_ok && abs64(dpsi_mag) < iqsf_psi_ && abs64(dpsi_g) < iqsf_gyro_)) iqsf = false;
         }
+        if (grad_on_) t = add_sat(t, tg);
+        d.glrt_grad_q16 = tg;
         d.glrt_q16 = t;
         d.qsf = qsf;
         d.iqsf = iqsf;
@@ -349,7 +363,8 @@ public:
 
 private:
     struct Step {
-        std::int32_t psi_mag, psi_g, incl, mag;
+        std::int32_t psi_mag, psi_g, incl, mag, spread;
+        bool spread_valid;
     };
     static std::int64_t abs64(std::int64_t v) { return v < 0 ? -v : v; }
     static constexpr std::uint32_t kRing = kMaxWindow + 1u;
@@ -357,7 +372,8 @@ private:
 
     Step ring_[kRing] = {};
     std::uint32_t n_ = 0, head_ = 0, w_ = 3;
-    Scale k_psi_{}, k_incl_{}, k_mag_{};
+    Scale k_psi_{}, k_incl_{}, k_mag_{}, k_grad_{};
+    bool grad_on_ = false;
     std::uint64_t gamma_q_ = 0;
     std::int64_t qsf_mag_ = 0, iqsf_psi_ = 0, iqsf_gyro_ = 0;
 };
