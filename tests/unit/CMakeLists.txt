@@ -36,6 +36,11 @@ if(TARGET insole)
   add_test(NAME mag_roc_mall_short
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_roc.sh $<TARGET_FILE:insole> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mag_roc)
   set_tests_properties(mag_roc_mall_short PROPERTIES LABELS unit TIMEOUT 300)
+  # valgrind memcheck of calibrate and replay (uninitialised reads): label memcheck, which the
+  # sanitizer preset leaves out (valgrind cannot run an ASan binary).
+  add_test(NAME memcheck_replay_and_calibrate
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_memcheck.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/memcheck)
+  set_tests_properties(memcheck_replay_and_calibrate PROPERTIES LABELS memcheck TIMEOUT 900 SKIP_RETURN_CODE 77)
 endif()
 
 # Invalid magnetometer calibration files are refused by name (insole replay --calib).
