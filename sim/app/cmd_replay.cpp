@@ -424,9 +424,12 @@ int run_replay(const Args& argv) {
     }
     if (cfg.mag.method != 0)
         std::fprintf(stderr, "insole replay: heading aid %s: %u stances with magnetic features, %u missing, %u implausible "
-                     "|m|, %u detections, %u updates, %u rejected by the gate\n", args.value("--method")->c_str(),
+                     "|m|, %u detections, %u updates, %u rejected by the gate%s\n", args.value("--method")->c_str(),
                      res.health.mag_stances, res.health.mag_stances_missing, res.health.mag_rejected_magnitude,
-                     res.health.heading_detections, res.health.heading_updates, res.health.heading_rejected_gate);
+                     res.health.heading_detections, res.health.heading_updates, res.health.heading_rejected_gate,
+                     !cfg.mag.initial_heading_from_mag ? ""
+                     : res.health.heading_initialised ? "; start heading set from the magnetometer"
+                                                      : "; start heading NOT set (no quasi-static stance)");
     return reader.report().damage.empty() ? cli::kExitOk : cli::kExitDamaged;
 }
 

@@ -19,7 +19,7 @@ using nlohmann::json;
 static_assert(sizeof(nav::SensorNoise) == 4 * sizeof(double), "SensorNoise changed: update visit()");
 static_assert(sizeof(nav::ShoeConfig) == 9 * sizeof(double) + sizeof(double) /* bool, padded */,
               "ShoeConfig changed: update visit()");
-static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* bool, padded */ + 13 * sizeof(double) +
+static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two bools, padded */ + 13 * sizeof(double) +
                                             sizeof(double) /* gradient_term, padded */,
               "MagConfig changed: update visit()");
 static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 14 * sizeof(double) +
@@ -65,6 +65,7 @@ template <typename V> void visit(nav::MagConfig& m, V& v) {
     v.field("iqsf_gyro_rate_rad", m.iqsf_gyro_rate_rad);
     v.field("heading_sigma_rad", m.heading_sigma_rad);
     v.field("gate_chi2", m.gate_chi2);
+    v.field("initial_heading_from_mag", m.initial_heading_from_mag);
 }
 
 template <typename V> void visit(nav::NavConfig& c, V& v) {

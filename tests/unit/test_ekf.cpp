@@ -217,3 +217,42 @@ TEST(Ekf, DowndateUpdatesEqualExplicitJosephForm) {
         for (int q = 0; q < 3; ++q) EXPECT_LT(worst[kind][q], 1e-10) << "kind " << kind << " quantity " << q;
     }
 }
+
+// The heading set from a measurement (MagConfig::initial_heading_from_mag): the frame-resolved
+// blocks turn with the frame, the old yaw knowledge is replaced by the measurement's variance,
+// and that variance reaches position and velocity through their lever arms. J is checked against
+// a finite difference of the frame rotation itself.
+TEST(Ekf, ReframeHeadingTurnsTheFrameAndSpreadsTheYawVariance) {
+    ErrorStateEkf<double> ekf;
+    ekf.init(NavConfig{});
+    MatN<double> P0 = random_spd(3);
+    ekf.P_mutable() = P0;
+    const double dpsi = 1.1, var = std::pow(20.0 * M_PI / 180.0, 2);
+    const Mat3<double> R = dcm_from_euler(0.0, 0.0, dpsi);
+    const Vec3<double> p(12.0, -5.0, 0.3), v(0.01, 0.02, 0.0);
+    ekf.reframe_heading(R, p, v, var, R);
+    const MatN<double>& P = ekf.P();
+    const int yaw = State::att.idx + 2;
+    // The lever arm: d(Rz(d) p)/dd at d = 0, by finite difference.
+    const double h = 1e-6;
+    const Vec3<double> dp_dpsi = (dcm_from_euler(0.0, 0.0, h) * p - p) / h;
+    EXPECT_NEAR(P(yaw, yaw), var, 1e-15);
+    for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(P(yaw, State::pos.idx + k), var * dp_dpsi(k), 1e-6 * var * p.norm()) << k;
+        EXPECT_NEAR(P(State::pos.idx + k, yaw), P(yaw, State::pos.idx + k), 1e-18);
+    }
+    // Yaw uncorrelated with the biases: the old correlations were with a guessed heading.
+    for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(P(yaw, State::bg.idx + k), 0.0);
+        EXPECT_EQ(P(yaw, State::ba.idx + k), 0.0);
+    }
+    // Position block: the turned old one plus the lever arm's share.
+    const Mat3<double> Ppp = R * P0.block<3, 3>(State::pos.idx, State::pos.idx) * R.transpose() +
+                             var * dp_dpsi * dp_dpsi.transpose();
+    EXPECT_LT((P.block<3, 3>(State::pos.idx, State::pos.idx) - Ppp).cwiseAbs().maxCoeff(), 1e-6 * var * p.squaredNorm());
+    // Biases are body-frame: untouched.
+    EXPECT_LT((P.block<6, 6>(State::bg.idx, State::bg.idx) - P0.block<6, 6>(State::bg.idx, State::bg.idx))
+                  .cwiseAbs().maxCoeff(), 1e-15);
+    Eigen::LLT<MatN<double>> llt(P);
+    EXPECT_EQ(llt.info(), Eigen::Success);
+}

@@ -26,3 +26,24 @@ p = abs(json.load(open('office_proposed.json'))['final_heading_error_deg'])
 print('office final heading error: zupt %.2f deg, proposed %.2f deg' % (z, p))
 assert p < z, 'proposed does not beat zupt'
 PY
+# Start heading unknown (a guess 69 deg off): with mag.initial_heading_from_mag the first
+# quasi-static stance sets it and the run ends as if the start heading had been known; without,
+# every later heading measurement fails the gate and the guess stays.
+for on in true false; do
+  echo "{\"initial_yaw_rad\":1.2,\"mag\":{\"declination_rad\":0.05235987755982989,\"initial_heading_from_mag\":$on}}" > init_$on.json
+  "$B" replay office.lcm --csv office_init_$on.csv --method proposed --calib cal.json --config init_$on.json 2>init_$on.err
+  "$B" eval --truth office_truth.csv office_init_$on.csv --json office_init_$on.json >/dev/null 2>&1
+done
+grep -q "start heading set from the magnetometer" init_true.err || { echo "no start heading from the magnetometer"; cat init_true.err; exit 1; }
+python3 - <<'PY'
+import json
+ref = json.load(open('office_proposed.json'))
+on, off = json.load(open('office_init_true.json')), json.load(open('office_init_false.json'))
+print('start heading 69 deg off: with initial_heading_from_mag final heading %.2f deg, landmarks mean %.3f m; '
+      'without %.2f deg, %.3f m; start heading known: %.3f m' % (
+          on['final_heading_error_deg'], on['landmark_mean_m'], off['final_heading_error_deg'],
+          off['landmark_mean_m'], ref['landmark_mean_m']))
+assert abs(on['final_heading_error_deg']) <= 2.0, 'heading not recovered'
+assert on['landmark_mean_m'] <= 1.5 * ref['landmark_mean_m'] + 0.1, 'landmarks worse than with a known start heading'
+assert abs(off['final_heading_error_deg']) > 30.0, 'without the option the guess should stay'
+PY

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Uninitialised reads, which AddressSanitizer and UBSan do not see: the navigator's whole data path
 # (array fusion, strapdown, EKF, SHOE, stance magnetic features with the array spread, the three
-# detectors with the gradient term on, the heading update) and the calibration, under valgrind
-# memcheck on the optimised host build. A short simulated walk that starts in a stance (as every
-# recording does) and a calibration loop.
+# detectors with the gradient term on, the start heading set from the magnetometer, the heading
+# update) and the calibration, under valgrind memcheck on the optimised host build. A short
+# simulated walk that starts in a stance (as every recording does) and a calibration loop.
 #   test_memcheck.sh INSOLE_BIN WORKDIR
 # Exit 77 (ctest: skipped) without valgrind; tools/bootstrap installs it.
 set -euo pipefail
@@ -17,7 +17,7 @@ mkdir -p "$work"
 cd "$work"
 "$bin" sim straight -o walk.lcm --truth walk_truth.csv 2>/dev/null
 "$bin" sim calibration_loop -o cal.lcm --truth cal_truth.csv 2>/dev/null
-echo '{"mag": {"gradient_term": true, "declination_rad": 0.05235987755982989}}' > grad.json
+echo '{"mag": {"gradient_term": true, "initial_heading_from_mag": true, "declination_rad": 0.05235987755982989}}' > grad.json
 vg=(valgrind -q --error-exitcode=99 --track-origins=yes)
 fail=0
 check() {  # name, then the insole command line

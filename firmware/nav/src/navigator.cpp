@@ -225,10 +225,28 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::finish_stan
     // on eps (n frame); none near pitch +-90 deg, where yaw is undefined.
     const S c11 = x_.C(0, 0), c21 = x_.C(1, 0);
     if (!(c11 * c11 + c21 * c21 > S(1e-6))) return;
+    const S r = S(mc.heading_sigma_rad * mc.heading_sigma_rad);
+    if (mc.initial_heading_from_mag && !heading_initialised_) {
+        // The start heading was a guess: turn the whole navigation frame (attitude, the trajectory
+        // so far about its origin, velocity, the step bookkeeping) onto the magnetic heading.
+        const S dpsi = wrap_pi(f.heading - ins_yaw);
+        const Mat3<S> R = dcm_from_euler(S(0), S(0), dpsi);
+        x_.C = R * x_.C;
+        x_.p = R * x_.p;
+        x_.v = R * x_.v;
+        last_stance_pos_ = R * last_stance_pos_;
+        last_stance_yaw_ = wrap_pi(last_stance_yaw_ + dpsi);
+        ekf_.reframe_heading(R, x_.p, x_.v, r, x_.C);
+        heading_initialised_ = true;
+        health_.heading_initialised = 1u;
+        out.heading_innovation = dpsi;
+        out.qsf = true;
+        yaw_after_stance_ = euler_from_dcm(x_.C).z();
+        return;
+    }
     Eigen::Matrix<S, 1, State::size> h = Eigen::Matrix<S, 1, State::size>::Zero();
     h.template middleCols<3>(State::att.idx) = ErrorStateEkf<S, Pol>::yaw_row(x_.C);
     const S z = wrap_pi(f.heading - ins_yaw);
-    const S r = S(mc.heading_sigma_rad * mc.heading_sigma_rad);
     out.heading_innovation = z;
     const S innov_var = h.lazyProduct(ekf_.P()).dot(h) + r;  // lazy: no GEMV heap fallback
     if (!(z * z <= S(mc.gate_chi2) * innov_var)) {
@@ -253,6 +271,7 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::start_navig
     x_ = NominalState<S>{};
     x_.C = dcm_from_euler(roll, pitch, S(cfg_.initial_yaw_rad));
     x_.bg = align_w_sum_ / S(align_n_);
+    heading_initialised_ = false;
     ekf_.init(cfg_);
     ekf_.start_step(x_.C);
     last_stance_pos_ = x_.p;

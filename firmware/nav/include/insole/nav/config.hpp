@@ -42,6 +42,10 @@ struct MagConfig {
     std::uint32_t window_steps = 3;        // W, steps in the detector window (1..16)
     std::uint32_t min_samples = 3;         // fresh mag samples a stance needs for its features
     bool level_with_ekf = false;           // level with the EKF roll/pitch instead of the accelerometer
+    // Start heading unknown: at the first stance the selected detector passes, set the heading to
+    // the magnetic one (no gate), turning the trajectory so far with it (initial_yaw_rad is then
+    // only the provisional frame); the later passes are gated updates.
+    bool initial_heading_from_mag = false;
     double declination_rad = 0.0;          // D, added to the magnetic heading
     double min_field_ut = 10.0;            // plausible |m| of the stance mean (else rejected:
     double max_field_ut = 200.0;           //   saturated, overflowed or a dead sensor)

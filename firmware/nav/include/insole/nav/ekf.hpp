@@ -279,6 +279,33 @@ public:
         return commit(W, Lz, LX, dx);
     }
 
+    // The navigation frame was turned by R = Rz(dpsi) about the vertical because the heading was
+    // set from a measurement (the first quasi-static magnetic stance) instead of being known at
+    // the start. The frame-resolved error blocks (attitude, position, velocity) turn with it. What
+    // the filter knew of the yaw (nothing: the start heading was a guess) is replaced by the
+    // measurement's variance var_yaw. Through the lever arms of the re-framed position p and
+    // velocity v, that variance is also position and velocity uncertainty:
+    // dx = T dx_old + J dpsi, J = [e3; e3 x p; e3 x v; 0; 0]. The step cross-covariance restarts.
+    void reframe_heading(const Mat3<S>& R, const Vec3<S>& p, const Vec3<S>& v, S var_yaw, const Mat3<S>& C) {
+        if (outside_write_) symmetrize();
+        MatN<S> T = MatN<S>::Identity();
+        for (const StateBlock b : {State::att, State::pos, State::vel}) T.template block<3, 3>(b.idx, b.idx) = R;
+        const MatN<S> TP = T.lazyProduct(P_);
+        P_ = TP.lazyProduct(T.transpose());
+        const int yaw = State::att.idx + 2;  // eps_z: the yaw error of a level foot
+        P_.row(yaw).setZero();
+        P_.col(yaw).setZero();
+        const Vec3<S> e3(S(0), S(0), S(1));
+        VecN<S> J = VecN<S>::Zero();
+        J(yaw) = S(1);
+        J.template segment<3>(State::pos.idx) = e3.cross(p);
+        J.template segment<3>(State::vel.idx) = e3.cross(v);
+        P_ += var_yaw * J.lazyProduct(J.transpose());
+        P_ = (S(0.5) * (P_ + P_.transpose())).eval();
+        clamp();
+        start_step(C);
+    }
+
     // Apply an error estimate to the nominal state (feedback); the error state is then zero.
     static void inject(NominalState<S>& x, const VecN<S>& dx) {
         x.C = pade_rotation<S>(dx.template segment<3>(State::att.idx)) * x.C;

@@ -70,6 +70,7 @@ struct HealthCounters {
     std::uint32_t heading_detections = 0;       // the selected detector passed
     std::uint32_t heading_updates = 0;          // heading measurements applied
     std::uint32_t heading_rejected_gate = 0;    // innovation failed the chi-square gate
+    std::uint32_t heading_initialised = 0;      // 1 once the start heading was set from the magnetometer
 };
 
 enum class NavMode : std::uint8_t {
