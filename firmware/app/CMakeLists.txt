@@ -50,7 +50,8 @@ if(CMAKE_CROSSCOMPILING)
   # The benchmark variant: the full 8-IMU pipeline on raw frames (INSRAW02), with the core's stage hooks compiled in
   # (INSOLE_NAV_PROFILE=1, firmware/nav/include/insole/nav/profile.hpp), the array fusion timed on
   # every frame, and the dense predict beside the structured one.
-  # insole_nav_profiled comes first on the link line, so its Navigator is the one linked.
+  # insole_nav_profiled comes first on the link line, so its Navigator is the one linked (but for
+  # set_heading_from_mag, which has no hooks and comes from insole_nav's navigator_heading.cpp).
   add_library(insole_nav_profiled STATIC ${PROJECT_SOURCE_DIR}/firmware/nav/src/navigator.cpp)
   separate_arguments(_nav_hot UNIX_COMMAND "${INSOLE_NAV_HOT_FLAGS}")  # as insole_nav's
   target_link_libraries(insole_nav_profiled PUBLIC insole_nav)

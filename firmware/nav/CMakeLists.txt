@@ -1,5 +1,5 @@
 # The navigation core: pure numerics, no I/O, no heap after construction, no exceptions, no RTTI.
-add_library(insole_nav STATIC src/navigator.cpp src/array_fusion.cpp)
+add_library(insole_nav STATIC src/navigator.cpp src/navigator_heading.cpp src/array_fusion.cpp)
 # strict_instantiations.cpp compiles every class template of the core in both precisions under the
 # strict warnings (issue 7). It is a compile-time check, so the sanitizer build, which runs the same
 # code through the tests, skips it (with navigator.cpp it is the slowest unit under ASan).
@@ -27,6 +27,6 @@ find_program(INSOLE_CLANG_TIDY NAMES clang-tidy clang-tidy-14)
 if(INSOLE_CLANG_TIDY AND CMAKE_EXPORT_COMPILE_COMMANDS AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME tidy_nav COMMAND ${PROJECT_SOURCE_DIR}/tools/tidy --build ${CMAKE_BINARY_DIR} --strict
            ${CMAKE_CURRENT_SOURCE_DIR}/src/strict_instantiations.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/navigator.cpp
-           ${CMAKE_CURRENT_SOURCE_DIR}/src/array_fusion.cpp)
+           ${CMAKE_CURRENT_SOURCE_DIR}/src/navigator_heading.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/array_fusion.cpp)
   set_tests_properties(tidy_nav PROPERTIES LABELS lint TIMEOUT 900)
 endif()

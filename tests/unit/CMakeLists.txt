@@ -17,7 +17,8 @@ gtest_discover_tests(test_nav_core PROPERTIES LABELS unit)
 if(TARGET insole_synth)
   # The core's sources are compiled into this test with EIGEN_RUNTIME_NO_MALLOC, so Eigen's
   # heap check is live inside the navigator itself, not only in the test's own code.
-  add_executable(test_replay_core test_replay_core.cpp ${PROJECT_SOURCE_DIR}/firmware/nav/src/navigator.cpp)
+  add_executable(test_replay_core test_replay_core.cpp ${PROJECT_SOURCE_DIR}/firmware/nav/src/navigator.cpp
+    ${PROJECT_SOURCE_DIR}/firmware/nav/src/navigator_heading.cpp)
   target_include_directories(test_replay_core PRIVATE ${PROJECT_SOURCE_DIR}/firmware/nav/include
     ${PROJECT_SOURCE_DIR}/sim/app)
   target_compile_definitions(test_replay_core PRIVATE EIGEN_RUNTIME_NO_MALLOC)

@@ -2,7 +2,7 @@
 # the board's numerics: no FMA contraction and no SIMD (the M4F has none), so the host float
 # build does the same operations in the same order as the Cortex-M4 image.
 add_library(insole_nav_scalar STATIC ${PROJECT_SOURCE_DIR}/firmware/nav/src/navigator.cpp
-    ${PROJECT_SOURCE_DIR}/firmware/nav/src/array_fusion.cpp)
+    ${PROJECT_SOURCE_DIR}/firmware/nav/src/navigator_heading.cpp ${PROJECT_SOURCE_DIR}/firmware/nav/src/array_fusion.cpp)
 target_include_directories(insole_nav_scalar PUBLIC ${PROJECT_SOURCE_DIR}/firmware/nav/include)
 target_link_libraries(insole_nav_scalar PUBLIC Eigen3::Eigen)
 target_compile_definitions(insole_nav_scalar PUBLIC EIGEN_NO_AUTOMATIC_RESIZING EIGEN_MPL2_ONLY

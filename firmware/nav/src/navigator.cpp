@@ -227,21 +227,7 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::finish_stan
     if (!(c11 * c11 + c21 * c21 > S(1e-6))) return;
     const S r = S(mc.heading_sigma_rad * mc.heading_sigma_rad);
     if (mc.initial_heading_from_mag && !heading_initialised_) {
-        // The start heading was a guess: turn the whole navigation frame (attitude, the trajectory
-        // so far about its origin, velocity, the step bookkeeping) onto the magnetic heading.
-        const S dpsi = wrap_pi(f.heading - ins_yaw);
-        const Mat3<S> R = dcm_from_euler(S(0), S(0), dpsi);
-        x_.C = R * x_.C;
-        x_.p = R * x_.p;
-        x_.v = R * x_.v;
-        last_stance_pos_ = R * last_stance_pos_;
-        last_stance_yaw_ = wrap_pi(last_stance_yaw_ + dpsi);
-        ekf_.reframe_heading(R, x_.p, x_.v, r, x_.C);
-        heading_initialised_ = true;
-        health_.heading_initialised = 1u;
-        out.heading_innovation = dpsi;
-        out.qsf = true;
-        yaw_after_stance_ = euler_from_dcm(x_.C).z();
+        set_heading_from_mag(f.heading, ins_yaw, r, out);
         return;
     }
     Eigen::Matrix<S, 1, State::size> h = Eigen::Matrix<S, 1, State::size>::Zero();

@@ -288,19 +288,24 @@ public:
     // dx = T dx_old + J dpsi, J = [e3; e3 x p; e3 x v; 0; 0]. The step cross-covariance restarts.
     void reframe_heading(const Mat3<S>& R, const Vec3<S>& p, const Vec3<S>& v, S var_yaw, const Mat3<S>& C) {
         if (outside_write_) symmetrize();
-        MatN<S> T = MatN<S>::Identity();
-        for (const StateBlock b : {State::att, State::pos, State::vel}) T.template block<3, 3>(b.idx, b.idx) = R;
-        const MatN<S> TP = T.lazyProduct(P_);
-        P_ = TP.lazyProduct(T.transpose());
+        // P <- T P T^T, T = diag(R, R, R, I, I), a block of rows then of columns at a time (no
+        // 15x15 temporaries: this runs on the board's stack).
+        for (const StateBlock b : {State::att, State::pos, State::vel}) {
+            const Eigen::Matrix<S, 3, State::size> rows = R.lazyProduct(P_.template middleRows<3>(b.idx));
+            P_.template middleRows<3>(b.idx) = rows;
+        }
+        for (const StateBlock b : {State::att, State::pos, State::vel}) {
+            const Eigen::Matrix<S, State::size, 3> cols = P_.template middleCols<3>(b.idx).lazyProduct(R.transpose());
+            P_.template middleCols<3>(b.idx) = cols;
+        }
         const int yaw = State::att.idx + 2;  // eps_z: the yaw error of a level foot
         P_.row(yaw).setZero();
         P_.col(yaw).setZero();
-        const Vec3<S> e3(S(0), S(0), S(1));
-        VecN<S> J = VecN<S>::Zero();
-        J(yaw) = S(1);
-        J.template segment<3>(State::pos.idx) = e3.cross(p);
-        J.template segment<3>(State::vel.idx) = e3.cross(v);
-        P_ += var_yaw * J.lazyProduct(J.transpose());
+        // J's non-zero entries: yaw 1, position e3 x p = (-p_y, p_x, 0), velocity e3 x v.
+        const int idx[5] = {yaw, State::pos.idx, State::pos.idx + 1, State::vel.idx, State::vel.idx + 1};
+        const S J[5] = {S(1), -p.y(), p.x(), -v.y(), v.x()};
+        for (int i = 0; i < 5; ++i)
+            for (int j = 0; j < 5; ++j) P_(idx[i], idx[j]) += var_yaw * J[i] * J[j];
         P_ = (S(0.5) * (P_ + P_.transpose())).eval();
         clamp();
         start_step(C);

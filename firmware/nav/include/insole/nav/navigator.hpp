@@ -35,6 +35,8 @@ private:
     void start_navigation();
     void fill_output(const ImuSample<S>& in, NavOutput<S>& out);
     void finish_stance(NavOutput<S>& out);
+    // Once per run at most (MagConfig::initial_heading_from_mag); in src/navigator_heading.cpp.
+    void set_heading_from_mag(S mag_heading, S ins_yaw, S var_yaw, NavOutput<S>& out);
 
     NavConfig cfg_;
     ShoeDetector<S> shoe_;
