@@ -40,7 +40,7 @@ def test_clean_field_is_quasi_static_and_the_circle_fit_removes_the_hard_iron(tm
     p = tmp_path / 'clean.csv'
     write_walk(str(p), 200)
     s = field_stats.field_stats(str(p))
-    assert s['valid'] == 200 and s['coverage_deg'] == 360.0
+    assert s['valid'] == 200 and s['coverage_deg'] >= 358.0  # 1-degree bins, 1.8 degrees apart
     # The hard iron (7 uT of a 25 uT horizontal field) would swing the heading by +-17 deg; fitted
     # out, the exact field leaves no scatter.
     assert s['scatter_deg'] < 0.5 and s['scatter_rms_deg'] < 0.5

@@ -1,4 +1,5 @@
 """Shared helpers for the real-data drivers: locate datasets, import, replay, score."""
+import functools
 import json
 import math
 import re
@@ -132,24 +133,20 @@ def mag_axis_check(det_csv):
            'turn_slope': slope, 'turns': int(turn.sum())}
     # How quasi-static the field was, against the detector's own noise figures (field_stats.py).
     sm, si = detector_sigmas()
-    out.update(field_stats.field_stats(det_csv, 0.0, sm, si))
+    out.update(field_stats.field_stats(a, 0.0, sm, si))
     return out
 
 
-_SIGMAS = []
-
-
+@functools.lru_cache(maxsize=None)
 def detector_sigmas():
     """(sigma_m uT, sigma_I rad) of the proposed GLRT the replays run with: `insole config --dump`,
     with INSOLE_MAG_CONFIG overlaid as the replays do."""
-    if not _SIGMAS:
-        b = insole_bin()
-        cmd = ([sys.executable, b] if b.endswith('.py') else [b]) + ['config', '--dump']
-        if os.environ.get('INSOLE_MAG_CONFIG'):
-            cmd += ['--config', os.environ['INSOLE_MAG_CONFIG']]
-        mag = json.loads(run(cmd).stdout)['mag']
-        _SIGMAS.extend([mag['sigma_mag_ut'], mag['sigma_incl_rad']])
-    return _SIGMAS[0], _SIGMAS[1]
+    b = insole_bin()
+    cmd = ([sys.executable, b] if b.endswith('.py') else [b]) + ['config', '--dump']
+    if os.environ.get('INSOLE_MAG_CONFIG'):
+        cmd += ['--config', os.environ['INSOLE_MAG_CONFIG']]
+    mag = json.loads(run(cmd).stdout)['mag']
+    return mag['sigma_mag_ut'], mag['sigma_incl_rad']
 
 
 def mag_compare(rec, wd, zupt_traj, metric, methods=('proposed', 'qsf', 'iqsf')):

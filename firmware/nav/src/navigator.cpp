@@ -226,7 +226,7 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::finish_stan
     const S c11 = x_.C(0, 0), c21 = x_.C(1, 0);
     if (!(c11 * c11 + c21 * c21 > S(1e-6))) return;
     const S r = S(mc.heading_sigma_rad * mc.heading_sigma_rad);
-    if (mc.initial_heading_from_mag && !heading_initialised_) {
+    if (mc.initial_heading_from_mag && health_.heading_initialised == 0u) {
         set_heading_from_mag(f.heading, ins_yaw, r, out);
         return;
     }
@@ -257,7 +257,6 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::start_navig
     x_ = NominalState<S>{};
     x_.C = dcm_from_euler(roll, pitch, S(cfg_.initial_yaw_rad));
     x_.bg = align_w_sum_ / S(align_n_);
-    heading_initialised_ = false;
     ekf_.init(cfg_);
     ekf_.start_step(x_.C);
     last_stance_pos_ = x_.p;

@@ -1,6 +1,6 @@
 // Navigator::set_heading_from_mag (MagConfig::initial_heading_from_mag), at most once per run.
-// In a unit of its own: inside navigator.cpp, its 15x15 products and rotation changed how GCC
-// inlined the per-sample path on the Cortex-M4 (pade_rotation doubled in size: +229 instructions
+// In a unit of its own: inside navigator.cpp, it and the covariance rotation it calls changed how
+// GCC inlined the per-sample path on the Cortex-M4 (pade_rotation doubled in size: +229 instructions
 // per frame in the mechanization, +342 in all, over the 12 000 target).
 #include "insole/nav/navigator.hpp"
 
@@ -18,7 +18,6 @@ void Navigator<S, Pol>::set_heading_from_mag(S mag_heading, S ins_yaw, S var_yaw
     last_stance_pos_ = R * last_stance_pos_;
     last_stance_yaw_ = wrap_pi(last_stance_yaw_ + dpsi);
     ekf_.reframe_heading(R, x_.p, x_.v, var_yaw, x_.C);
-    heading_initialised_ = true;
     health_.heading_initialised = 1u;
     out.heading_innovation = dpsi;
     out.qsf = true;

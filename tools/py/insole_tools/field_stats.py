@@ -13,7 +13,8 @@ or without a calibration) and prints, over the valid stances:
                of the levelled horizontal field (hard iron) and removal of the mean offset:
                1.4826 x median |.| (robust) and RMS. On a walk whose INS heading is good (a loop
                that closes), this is the error an absolute magnetic heading would bring. Only
-               when the INS headings occupy at least 18 of 36 10-degree sectors (coverage_deg)
+               when the INS headings cover at least 180 degrees (coverage_deg, as insole
+               calibrate counts it: 360 minus the longest gap)
 
 Diagnostic only: nothing of it feeds the navigator. Used by the real-data drivers' --mag tables
 (tests/realdata/realdata_common.py) and on simulated walks for comparison.
@@ -30,9 +31,21 @@ def _wrap(x):
     return (x + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def field_stats(det_csv, declination_rad=0.0, sigma_mag_ut=0.25, sigma_incl_rad=math.radians(0.4)):
-    """Returns a dict (see the module text). Fewer than 4 valid stances: only the counts."""
-    a = np.atleast_1d(np.genfromtxt(det_csv, delimiter=',', names=True))
+def heading_coverage_deg(psi_rad):
+    """360 minus the longest circular run of empty 1-degree bins: the definition of
+    nav::heading_coverage_deg (mag_calibration.hpp), which `insole calibrate` reports."""
+    b = np.clip(np.floor(np.mod(np.asarray(psi_rad), 2.0 * np.pi) / (2.0 * np.pi) * 360.0).astype(int), 0, 359)
+    occupied = np.unique(b)
+    if occupied.size == 0:
+        return 0.0
+    gaps = np.diff(np.append(occupied, occupied[0] + 360)) - 1  # empty bins after each occupied one
+    return float(360 - gaps.max())
+
+
+def field_stats(det, declination_rad=0.0, sigma_mag_ut=0.25, sigma_incl_rad=math.radians(0.4)):
+    """det: the detector CSV's path, or its rows as already read by np.genfromtxt(names=True).
+    Returns a dict (see the module text). Fewer than 4 valid stances: only the counts."""
+    a = np.atleast_1d(np.genfromtxt(det, delimiter=',', names=True) if isinstance(det, str) else det)
     if a.size == 0 or a.dtype.names is None:
         return {'stances': 0, 'valid': 0}
     v = a[a['valid'] > 0.5]
@@ -46,9 +59,8 @@ def field_stats(det_csv, declination_rad=0.0, sigma_mag_ut=0.25, sigma_incl_rad=
     out['qs_pairs_pct'] = float(100.0 * np.mean((dm < 2.0 * sigma_mag_ut) & (di < 2.0 * sigma_incl_rad)))
     # The circle fit needs the headings to go round: with less than half the circle (a straight
     # walk) the hard iron is not determined and the scatter is not reported.
-    occupied = np.unique(np.floor((_wrap(v['psi_ins']) + np.pi) / (2.0 * np.pi) * 36.0).astype(int) % 36)
-    out['coverage_deg'] = float(10.0 * occupied.size)
-    if occupied.size < 18:
+    out['coverage_deg'] = heading_coverage_deg(v['psi_ins'])
+    if out['coverage_deg'] < 180.0:
         return out
     # Levelled horizontal field back from heading, inclination and magnitude; psi = atan2(-y, x) + D.
     h = v['mag_ut'] * np.cos(v['incl'])

@@ -306,7 +306,7 @@ public:
         const S J[5] = {S(1), -p.y(), p.x(), -v.y(), v.x()};
         for (int i = 0; i < 5; ++i)
             for (int j = 0; j < 5; ++j) P_(idx[i], idx[j]) += var_yaw * J[i] * J[j];
-        P_ = (S(0.5) * (P_ + P_.transpose())).eval();
+        average_halves();  // the row-then-column rotation rounds (i, j) and (j, i) differently
         clamp();
         start_step(C);
     }
@@ -431,7 +431,8 @@ private:
         }
     }
 
-    void symmetrize() {
+    // P's two triangles replaced by their mean, in place; true when they differed.
+    bool average_halves() {
         bool asymmetric = false;
         for (int i = 0; i < State::size; ++i) {
             for (int j = i + 1; j < State::size; ++j) {
@@ -441,7 +442,11 @@ private:
                 P_(j, i) = m;
             }
         }
-        if (asymmetric) ++counters_.forced_symmetry;
+        return asymmetric;
+    }
+
+    void symmetrize() {
+        if (average_halves()) ++counters_.forced_symmetry;
         outside_write_ = false;
     }
 

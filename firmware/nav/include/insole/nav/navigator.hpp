@@ -79,7 +79,6 @@ private:
     bool have_gyro_heading_ = false;
     S gyro_heading_ = S(0);       // heading integrated from the INS without magnetic corrections
     S yaw_after_stance_ = S(0);   // INS yaw after the previous stance's heading update
-    bool heading_initialised_ = false;  // MagConfig::initial_heading_from_mag has set the heading
 };
 
 extern template class Navigator<float>;
