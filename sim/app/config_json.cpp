@@ -19,7 +19,7 @@ using nlohmann::json;
 static_assert(sizeof(nav::SensorNoise) == 4 * sizeof(double), "SensorNoise changed: update visit()");
 static_assert(sizeof(nav::ShoeConfig) == 9 * sizeof(double) + sizeof(double) /* bool, padded */,
               "ShoeConfig changed: update visit()");
-static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two bools, padded */ + 13 * sizeof(double) +
+static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two bools, padded */ + 14 * sizeof(double) +
                                             sizeof(double) /* gradient_term, padded */,
               "MagConfig changed: update visit()");
 static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 14 * sizeof(double) +
@@ -51,6 +51,7 @@ template <typename V> void visit(nav::MagConfig& m, V& v) {
     v.field("window_steps", m.window_steps);
     v.field("min_samples", m.min_samples);
     v.field("level_with_ekf", m.level_with_ekf);
+    v.field("stance_tail_s", m.stance_tail_s);
     v.field("declination_rad", m.declination_rad);
     v.field("min_field_ut", m.min_field_ut);
     v.field("max_field_ut", m.max_field_ut);

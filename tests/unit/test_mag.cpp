@@ -208,6 +208,85 @@ TEST(StanceMagAccumulator, ConstructedEmpty) {
     check_constructed_empty<double>();
 }
 
+// The stance's last `tail` samples (the toe-off SHOE has not yet seen) stay out of the means.
+// Every stance length and tail against a brute-force mean over the samples it says it used:
+// between tail and tail + every - 1 left out, all of them when the stance is too short, and
+// (tail 0) the whole stance.
+template <typename S> void check_stance_tail() {
+    auto sample = [](int k) {
+        nav::ImuSample<S> in;
+        in.accel = nav::Vec3<S>(S(0.01) * S(k), S(-0.02) * S(k % 7), S(-9.8));
+        in.mag_valid = (k % 4) == 1;  // 100 Hz magnetometer in 400 Hz frames
+        in.mag = nav::Vec3<S>(S(20) + S(0.1) * S(k), S(0), S(45));
+        in.mag_mask = 0x07;
+        for (int i = 0; i < 3; ++i) in.mag_dev[i] = nav::Vec3<S>(S(0.01) * S(i) * S(k), S(0), S(0));
+        return in;
+    };
+    const double tol = sizeof(S) == 4 ? 2e-4 : 1e-9;
+    constexpr std::uint32_t spans = nav::StanceMagAccumulator<S>::kSnapshots - 1;  // intervals the ring spans
+    for (std::uint32_t tail : {0u, 1u, 3u, 14u, 35u}) {
+        const std::uint32_t every = (tail + spans - 1u) / spans;  // the snapshot interval, ceil(tail / spans)
+        nav::StanceMagAccumulator<S> acc;
+        acc.configure(tail);
+        for (int n = 1; n <= 200; ++n) {
+            if (n == 1) acc.reset();
+            acc.add(sample(n - 1));
+            ASSERT_EQ(acc.samples(), static_cast<std::uint32_t>(n));
+            const std::uint32_t used = acc.used_samples();
+            if (tail == 0u) {
+                ASSERT_EQ(used, acc.samples());
+            } else if (used != acc.samples()) {  // trimmed: by tail .. tail + every - 1
+                ASSERT_GE(n - used, tail) << "tail " << tail << " n " << n;
+                ASSERT_LT(n - used, tail + every) << "tail " << tail << " n " << n;
+            } else {  // too short to trim
+                ASSERT_LT(static_cast<std::uint32_t>(n), tail + every + 4u) << "tail " << tail << " n " << n;
+            }
+            double ax = 0, mx = 0, dx = 0;
+            int na = 0, nm = 0;
+            for (std::uint32_t k = 0; k < used; ++k) {
+                const nav::ImuSample<S> in = sample(static_cast<int>(k));
+                ax += static_cast<double>(in.accel.x());
+                ++na;
+                if (in.mag_valid) {
+                    mx += static_cast<double>(in.mag.x());
+                    dx += static_cast<double>(in.mag_dev[2].x());
+                    ++nm;
+                }
+            }
+            ASSERT_EQ(acc.mag_samples(), static_cast<std::uint32_t>(nm));
+            EXPECT_NEAR(static_cast<double>(acc.mean_accel().x()), ax / na, tol) << "tail " << tail << " n " << n;
+            if (nm > 0) {
+                EXPECT_NEAR(static_cast<double>(acc.mean_mag().x()), mx / nm, tol * 10) << "tail " << tail << " n " << n;
+                ASSERT_TRUE(acc.spread_valid());
+                const double d2 = dx / nm, d1 = d2 / 2.0;  // deviations 0, 0.01 k, 0.02 k
+                EXPECT_NEAR(static_cast<double>(acc.spread()), std::sqrt((d1 * d1 + d2 * d2) / 3.0), tol * 10);
+            }
+        }
+    }
+}
+TEST(StanceMagAccumulator, TailLeftOut) {
+    check_stance_tail<float>();
+    check_stance_tail<double>();
+}
+
+// A toe-off in the tail does not move the stance's features: 100 still samples, then 14 with the
+// foot pitching up and accelerating forwards; with the tail left out the mean is the still one.
+TEST(StanceMagAccumulator, ToeOffDoesNotTilt) {
+    nav::StanceMagAccumulator<double> with, without;
+    with.configure(14);
+    without.configure(0);
+    nav::ImuSample<double> in;
+    in.mag_valid = true;
+    in.mag = nav::Vec3<double>(20.0, 0.0, 45.0);
+    for (int k = 0; k < 114; ++k) {
+        in.accel = k < 100 ? nav::Vec3<double>(0.0, 0.0, -9.80665) : nav::Vec3<double>(4.0, 0.0, -9.0);
+        with.add(in);
+        without.add(in);
+    }
+    EXPECT_NEAR(with.mean_accel().x(), 0.0, 1e-12);
+    EXPECT_GT(without.mean_accel().x(), 0.4);  // 14 of 114 samples at 4 m/s^2: 0.49 m/s^2, 2.9 deg
+}
+
 // ArrayFusion emits each used magnetometer's deviation from the fused mean (before the relative
 // offsets have learned anything, the deviations are the raw differences), none between samples.
 template <typename S> void check_fusion_deviations() {

@@ -27,6 +27,8 @@ Navigator<S, Pol>::Navigator(const NavConfig& cfg, double nominal_rate_hz) : cfg
     const double stance_min = std::ceil(0.1 * rate);  // a stance shorter than 0.1 s is not a step's
     min_stance_samples_ = stance_min < 1.0 ? 1u : static_cast<std::uint32_t>(stance_min);
     qsf_.configure(cfg.mag);
+    const double tail = std::round(cfg.mag.stance_tail_s * rate);
+    mag_acc_.configure(tail > 0.0 ? static_cast<std::uint32_t>(std::min(tail, 1e6)) : 0u);
     aid_ = cfg.mag.method <= 3u ? static_cast<HeadingAid>(cfg.mag.method) : HeadingAid::None;
 }
 

@@ -49,6 +49,9 @@ struct MagConfig {
     double declination_rad = 0.0;          // D, added to the magnetic heading
     double min_field_ut = 10.0;            // plausible |m| of the stance mean (else rejected:
     double max_field_ut = 200.0;           //   saturated, overflowed or a dead sensor)
+    // The end of each stance left out of its mean field and specific force: SHOE's causal window
+    // (ShoeConfig::window_s) ends a stance only after the toe-off has begun (StanceMagAccumulator).
+    double stance_tail_s = 0.035;
     // Proposed GLRT noise model (per step) and threshold: the sigmas are 'insole mag-noise' on
     // the labelled quasi-static stances of simulated mall and office (0.90/1.05 deg,
     // 0.35/0.41 deg, 0.23/0.27 uT, rounded up); gamma is the ROC point Pfa <= 0.05 of

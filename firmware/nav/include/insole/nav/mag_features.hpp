@@ -114,80 +114,127 @@ template <typename S> void heading_features(const Vec3<S>& h, S declination, Mag
 
 // Streaming accumulator of one stance phase: the mean field over the frames that carry a fresh
 // magnetometer sample, the mean specific force over every stance frame.
+//
+// The stance's last `tail` samples are left out of the means. SHOE's window is causal, so a
+// stance is declared over only once the moving samples outweigh the still ones in the window:
+// its last samples are the toe-off, the foot already accelerating forwards and pitching up.
+// Averaged in, they tilt the accelerometer's levelling by a gait-dependent ~0.2 deg, which the
+// vertical field (44 uT) turns into a one-cycle heading error of ~0.4 deg on the simulated mall
+// that the calibration loop's slower gait does not have (README "Magnetic heading").
+// The sums are snapshotted every `every_` samples into a ring of kSnapshots; the means come from
+// the newest snapshot at least `tail` samples old, so the tail left out is tail..tail+every_-1
+// samples. A stance too short for one (< tail + every_ samples) uses all its samples.
 template <typename S> class StanceMagAccumulator {
 public:
+    static constexpr int kSnapshots = 4;
     // Eigen's fixed vectors are not zeroed by their default constructor: the per-magnetometer
     // sums must be, or the first stance (when navigation starts in one, without the reset at
     // a stance's first sample) reads indeterminate values.
     StanceMagAccumulator() { reset(); }
-    void reset() {
-        mag_sum_.setZero();
-        acc_sum_.setZero();
-        for (int i = 0; i < kMagArrayMax; ++i) dev_sum_[i].setZero();
-        mask_ = 0;
-        mask_steady_ = true;
-        mag_n_ = 0;
-        acc_n_ = 0;
+    // tail: samples at the end of a stance left out of the means (0: none).
+    void configure(std::uint32_t tail) {
+        tail_ = tail;
+        every_ = tail == 0u ? 1u : (tail + kSnapshots - 2u) / (kSnapshots - 1u);
+        reset();
     }
+    // The snapshots need no clearing: used() reads only those written since the reset.
+    void reset() { cur_.clear(); }
     void add(const ImuSample<S>& in) {
-        acc_sum_ += in.accel;
-        ++acc_n_;
-        if (!in.mag_valid) return;
-        using std::isfinite;
-        if (!isfinite(in.mag.x()) || !isfinite(in.mag.y()) || !isfinite(in.mag.z())) return;
-        mag_sum_ += in.mag;
-        ++mag_n_;
-        if (mag_n_ == 1) mask_ = in.mag_mask;
-        if (in.mag_mask != mask_) mask_steady_ = false;  // the set changed: deviations not comparable
-        for (int i = 0; i < kMagArrayMax; ++i)
-            if ((in.mag_mask & (1u << i)) != 0) dev_sum_[i] += in.mag_dev[i];
+        cur_.add(in);
+        if (tail_ != 0u && cur_.acc_n % every_ == 0u) snap_[(cur_.acc_n / every_) % kSnapshots] = cur_;
     }
-    std::uint32_t mag_samples() const { return mag_n_; }
-    std::uint32_t samples() const { return acc_n_; }
-    Vec3<S> mean_mag() const { return mag_n_ ? Vec3<S>(mag_sum_ / S(mag_n_)) : Vec3<S>::Zero(); }
-    Vec3<S> mean_accel() const { return acc_n_ ? Vec3<S>(acc_sum_ / S(acc_n_)) : Vec3<S>::Zero(); }
+    std::uint32_t mag_samples() const { return used().mag_n; }
+    // Every sample of the stance, the tail included: whether it was a real step's stance.
+    std::uint32_t samples() const { return cur_.acc_n; }
+    // Samples the means are over.
+    std::uint32_t used_samples() const { return used().acc_n; }
+    Vec3<S> mean_mag() const {
+        const Sums& u = used();
+        return u.mag_n ? Vec3<S>(u.mag_sum / S(u.mag_n)) : Vec3<S>::Zero();
+    }
+    Vec3<S> mean_accel() const {
+        const Sums& u = used();
+        return u.acc_n ? Vec3<S>(u.acc_sum / S(u.acc_n)) : Vec3<S>::Zero();
+    }
     // Spread of the stance-mean fields of the array's magnetometers: sqrt((1/n) sum_i |mean d_i|^2),
     // uT (d_i: ImuSample::mag_dev). Sensor noise averages down by sqrt(samples); a field gradient G
     // adds |G (r_i - r_mean)|. Valid when the same >= 3 magnetometers were used all stance long.
     bool spread_valid() const {
         using std::isfinite;
-        return mask_ok() && isfinite(raw_spread());
+        return used().mask_ok() && isfinite(used().raw_spread());
     }
     // 0 when !spread_valid() (including a non-finite deviation).
     S spread() const {
-        if (!mask_ok()) return S(0);
+        const Sums& u = used();
+        if (!u.mask_ok()) return S(0);
         using std::isfinite;
-        const S s = raw_spread();
+        const S s = u.raw_spread();
         return isfinite(s) ? s : S(0);
     }
 
 private:
-    // The same >= 3 magnetometers were used all stance long.
-    bool mask_ok() const {
-        int n = 0;
-        for (int i = 0; i < kMagArrayMax; ++i)
-            if ((mask_ & (1u << i)) != 0) ++n;
-        return mag_n_ > 0 && mask_steady_ && n >= 3;
-    }
-    S raw_spread() const {
-        using std::sqrt;
-        S ss = S(0);
-        int n = 0;
-        for (int i = 0; i < kMagArrayMax; ++i)
-            if ((mask_ & (1u << i)) != 0) {
-                ss += (dev_sum_[i] / S(mag_n_)).squaredNorm();
-                ++n;
-            }
-        return n > 0 ? S(sqrt(ss / S(n))) : S(0);
+    struct Sums {
+        Vec3<S> mag_sum;
+        Vec3<S> acc_sum;
+        Vec3<S> dev_sum[kMagArrayMax];
+        std::uint8_t mask;
+        bool mask_steady;
+        std::uint32_t mag_n;
+        std::uint32_t acc_n;
+        void clear() {
+            mag_sum.setZero();
+            acc_sum.setZero();
+            for (int i = 0; i < kMagArrayMax; ++i) dev_sum[i].setZero();
+            mask = 0;
+            mask_steady = true;
+            mag_n = 0;
+            acc_n = 0;
+        }
+        void add(const ImuSample<S>& in) {
+            acc_sum += in.accel;
+            ++acc_n;
+            if (!in.mag_valid) return;
+            using std::isfinite;
+            if (!isfinite(in.mag.x()) || !isfinite(in.mag.y()) || !isfinite(in.mag.z())) return;
+            mag_sum += in.mag;
+            ++mag_n;
+            if (mag_n == 1) mask = in.mag_mask;
+            if (in.mag_mask != mask) mask_steady = false;  // the set changed: deviations not comparable
+            for (int i = 0; i < kMagArrayMax; ++i)
+                if ((in.mag_mask & (1u << i)) != 0) dev_sum[i] += in.mag_dev[i];
+        }
+        // The same >= 3 magnetometers were used all stance long.
+        bool mask_ok() const {
+            int n = 0;
+            for (int i = 0; i < kMagArrayMax; ++i)
+                if ((mask & (1u << i)) != 0) ++n;
+            return mag_n > 0 && mask_steady && n >= 3;
+        }
+        S raw_spread() const {
+            using std::sqrt;
+            S ss = S(0);
+            int n = 0;
+            for (int i = 0; i < kMagArrayMax; ++i)
+                if ((mask & (1u << i)) != 0) {
+                    ss += (dev_sum[i] / S(mag_n)).squaredNorm();
+                    ++n;
+                }
+            return n > 0 ? S(sqrt(ss / S(n))) : S(0);
+        }
+    };
+    // The newest snapshot at least tail_ samples old; the whole stance when there is none, or
+    // when the stance's part before the tail had no magnetometer sample.
+    const Sums& used() const {
+        if (tail_ == 0u || cur_.acc_n < tail_ + every_) return cur_;
+        const std::uint32_t k = (cur_.acc_n - tail_) / every_;  // >= 1; its snapshot is in the ring
+        const Sums& s = snap_[k % kSnapshots];
+        return s.mag_n > 0u ? s : cur_;
     }
 
-    Vec3<S> mag_sum_ = Vec3<S>::Zero();
-    Vec3<S> acc_sum_ = Vec3<S>::Zero();
-    Vec3<S> dev_sum_[kMagArrayMax];  // zeroed by the constructor's reset()
-    std::uint8_t mask_ = 0;
-    bool mask_steady_ = true;
-    std::uint32_t mag_n_ = 0;
-    std::uint32_t acc_n_ = 0;
+    Sums cur_;
+    Sums snap_[kSnapshots];
+    std::uint32_t tail_ = 0;
+    std::uint32_t every_ = 1;
 };
 
 }  // namespace insole::nav

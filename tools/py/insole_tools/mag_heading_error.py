@@ -1,0 +1,89 @@
+"""Diagnostic: the per-stance magnetic heading of `insole replay --detector-csv` against the truth.
+
+Takes the detector CSV (one row per stance: psi_mag, the calibrated, levelled magnetic heading
+with declination) and the truth CSV of `insole sim`. The error of each valid stance is
+wrap(psi_mag - true yaw at that time). Prints its mean and RMS and a fit of it against the true
+heading psi: e = c + a1 cos psi + b1 sin psi + a2 cos 2psi + b2 sin 2psi. A constant error in
+the body frame (a hard-iron residual, or a tilt error of the levelling, which the vertical field
+turns into a horizontal offset) makes the one-cycle term; a soft-iron residual the two-cycle
+term. With a field free of local disturbances (a scenario without "scatter") what is left is
+the magnetometer chain itself. Diagnostic only: nothing of it feeds the navigator.
+
+    python tools/py/insole_tools/mag_heading_error.py DETECTOR.csv TRUTH.csv
+        [--max-rms-deg X] [--max-one-cycle-deg Y]   (exit 1 when a bound is exceeded)
+"""
+import argparse
+import math
+import sys
+
+import numpy as np
+
+
+def wrap(a):
+    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def read_csv(path, need):
+    with open(path) as f:
+        hdr = f.readline().strip().split(',')
+    missing = [c for c in need if c not in hdr]
+    if missing:
+        raise SystemExit('mag_heading_error: %s: no column %s (header %s)' % (path, ', '.join(missing), ','.join(hdr)))
+    a = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2)
+    if a.shape[0] == 0:
+        raise SystemExit('mag_heading_error: %s: no rows' % path)
+    return {h: a[:, i] for i, h in enumerate(hdr)}
+
+
+def heading_error(det, truth):
+    """Per valid stance: (true heading, error), radians."""
+    ok = det['valid'] > 0.5
+    t = det['t'][ok]
+    yaw = np.unwrap(truth['yaw'])
+    if t.size == 0:
+        raise SystemExit('mag_heading_error: no valid stance in the detector CSV')
+    if t[0] < truth['t'][0] or t[-1] > truth['t'][-1]:
+        raise SystemExit('mag_heading_error: stances at %.2f..%.2f s lie outside the truth (%.2f..%.2f s)' % (
+            t[0], t[-1], truth['t'][0], truth['t'][-1]))
+    psi = np.interp(t, truth['t'], yaw)
+    return wrap(psi), wrap(det['psi_mag'][ok] - psi)
+
+
+def fit(psi, e):
+    """Least squares e = c + a1 cos + b1 sin + a2 cos2 + b2 sin2; returns dict of amplitudes."""
+    A = np.c_[np.ones_like(psi), np.cos(psi), np.sin(psi), np.cos(2 * psi), np.sin(2 * psi)]
+    c, *_ = np.linalg.lstsq(A, e, rcond=None)
+    r = e - A @ c
+    return {'const': c[0], 'one_cycle': math.hypot(c[1], c[2]), 'one_cycle_phase': math.atan2(c[2], c[1]),
+            'two_cycle': math.hypot(c[3], c[4]), 'residual_rms': float(np.sqrt(np.mean(r ** 2)))}
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('detector')
+    ap.add_argument('truth')
+    ap.add_argument('--max-rms-deg', type=float)
+    ap.add_argument('--max-one-cycle-deg', type=float)
+    a = ap.parse_args(argv[1:])
+    det = read_csv(a.detector, ['t', 'valid', 'psi_mag'])
+    truth = read_csv(a.truth, ['t', 'yaw'])
+    psi, e = heading_error(det, truth)
+    f = fit(psi, e)
+    d = math.degrees
+    rms = d(float(np.sqrt(np.mean(e ** 2))))
+    print('magnetic heading - truth over %d stances: mean %.3f deg, RMS %.3f deg; fit on the true heading: '
+          'constant %.3f, one-cycle %.3f deg (phase %.0f deg), two-cycle %.3f deg, residual %.3f deg RMS' % (
+              e.size, d(float(np.mean(e))), rms, d(f['const']), d(f['one_cycle']), d(f['one_cycle_phase']),
+              d(f['two_cycle']), d(f['residual_rms'])))
+    bad = False
+    if a.max_rms_deg is not None and not rms <= a.max_rms_deg:
+        print('mag_heading_error: FAIL RMS %.3f deg > %.3f deg' % (rms, a.max_rms_deg))
+        bad = True
+    if a.max_one_cycle_deg is not None and not d(f['one_cycle']) <= a.max_one_cycle_deg:
+        print('mag_heading_error: FAIL one-cycle %.3f deg > %.3f deg' % (d(f['one_cycle']), a.max_one_cycle_deg))
+        bad = True
+    return 1 if bad else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv))
