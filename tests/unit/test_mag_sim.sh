@@ -9,6 +9,19 @@ echo '{"mag":{"declination_rad":0.05235987755982989}}' > decl.json
 "$B" calibrate cal.lcm -o cal.json --method ellipse --config decl.json --truth cal_truth.csv --min-stances 10
 rms=$(python3 -c "import json;print(json.load(open('cal.json'))['truth_heading_error']['calibrated_rms_deg'])")
 python3 -c "import sys; sys.exit(0 if $rms <= 2.0 else 1)" || { echo "ellipse heading RMS $rms > 2 deg"; exit 1; }
+# The paper's max/min method and the 3-D ellipsoid fit beside it, on the same loop: the paper
+# reports its method within 5 deg of the gyro heading; the constrained ellipse fit is the best.
+for m in paper ellipsoid; do
+  "$B" calibrate cal.lcm -o cal_$m.json --method $m --config decl.json --truth cal_truth.csv --min-stances 10 2>/dev/null
+done
+python3 - "$rms" <<'PY'
+import json, sys
+e = float(sys.argv[1])
+p, q = (json.load(open('cal_%s.json' % m))['truth_heading_error']['calibrated_rms_deg'] for m in ('paper', 'ellipsoid'))
+print('calibration_loop heading error after calibration: ellipse %.2f deg, paper %.2f deg, ellipsoid %.2f deg RMS' % (e, p, q))
+assert p <= 5.0, 'paper method %.2f deg > 5 deg' % p
+assert e <= p and e <= q, 'the ellipse fit is not the best'
+PY
 if "$B" calibrate cal.lcm -o x.json --min-coverage-deg 359 --min-stances 10 2>err.txt; then echo "no refusal"; exit 1; fi
 grep -q "refusing to calibrate" err.txt
 echo '{"format":"insole-magcal/1","kind":"planar","offset_ut":[1]}' > bad.json
