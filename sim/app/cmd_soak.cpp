@@ -31,8 +31,10 @@ from the previous chunk. Checked throughout:
   - per chunk: the resident set size (/proc/self/statm): its median over the last quarter of the
     chunks within 1 MB of the first quarter's and its maximum within 4 MB of chunk 0 (no leak);
     the pipeline throughput in frames per second of this thread's CPU time (so that a loaded
-    machine does not fake a slowdown): the last quarter's median at least 0.7x the first's.
-    Wall-clock frames/s are printed too.
+    machine does not fake a slowdown): the last quarter's median at least 0.7x the first's,
+    judged only when each quarter has at least 8 chunks (a run of 32 chunks or more: about
+    53 min of figure8); a shorter run prints it only, because on a loaded 2-core machine single
+    chunks vary 2x even in CPU time. Wall-clock frames/s are printed too.
 Prints a table (R rows spread over the run) and a verdict; exits 1 on any violation.
 
   --hours H         simulated walking time (e.g. 8), or
@@ -183,7 +185,10 @@ template <typename S> int soak(double hours, const std::string& scenario_name, s
     const auto& h = navigator->health();
     const double rss_growth = rss_max - rss_first;
     const bool ok_llt = total_llt_fail == 0, ok_nan = total_nonfinite == 0, ok_sym = worst_asym <= asym_bound,
-               ok_rss = rss_growth <= 4.0 && rss_q4 - rss_q1 <= 1.0, ok_fps = fps_last >= 0.7 * fps_first;
+               ok_rss = rss_growth <= 4.0 && rss_q4 - rss_q1 <= 1.0;
+    // A median over fewer than 8 chunks is one noisy chunk away from a false slowdown.
+    const bool judge_fps = q >= 8;
+    const bool ok_fps = !judge_fps || fps_last >= 0.7 * fps_first;
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     std::printf("covariance: %llu Cholesky checks, %llu failed; max asymmetry %.2e (bound %.0e)%s\n",
                 static_cast<unsigned long long>(total_checks), static_cast<unsigned long long>(total_llt_fail),
@@ -194,7 +199,8 @@ template <typename S> int soak(double hours, const std::string& scenario_name, s
                 rss_first, rss_max, rss_growth, rss_q1, rss_q4, ok_rss ? "" : "  VIOLATION");
     std::printf("throughput (pipeline only, frames per CPU second): min %.0f, max %.0f; median first quarter %.0f, "
                 "last quarter %.0f (%.2fx, bound 0.7x)%s\n",
-                fps_min, fps_max, fps_first, fps_last, fps_last / fps_first, ok_fps ? "" : "  VIOLATION");
+                fps_min, fps_max, fps_first, fps_last, fps_last / fps_first,
+                !judge_fps ? "; not judged: fewer than 8 chunks a quarter" : (ok_fps ? "" : "  VIOLATION"));
     std::printf("health: zupt %u, clamped floor %u ceiling %u, rejected %u, time gaps %u, reversals %u, "
                 "heading updates %u\n",
                 h.zupt_updates, h.variance_clamped_floor, h.variance_clamped_ceiling,
