@@ -30,16 +30,17 @@ def main():
     ap.add_argument("--dir", required=True)
     ap.add_argument("--scenarios", default="mall office")
     ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--first-seed", type=int, default=1)
     a = ap.parse_args()
     out = []
     for sc in a.scenarios.split():
-        out.append(f"\n{sc}, seeds 1-{a.seeds}\n")
+        out.append(f"\n{sc}, seeds {a.first_seed}-{a.first_seed + a.seeds - 1}\n")
         out.append("| method | landmark mean (m) | landmark max (m) | per-seed means (m) | |final heading err| (deg) | aid fired / seed | precision |")
         out.append("|---|---|---|---|---|---|---|")
         base = {}
         for m in METHODS:
             means, maxes, heads, fired, prec = [], [], [], [], []
-            for s in range(1, a.seeds + 1):
+            for s in range(a.first_seed, a.first_seed + a.seeds):
                 p = os.path.join(a.dir, f"{sc}_s{s}")
                 try:
                     j = json.load(open(f"{p}_{m}.json"))

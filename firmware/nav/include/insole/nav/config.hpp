@@ -71,10 +71,11 @@ struct MagConfig {
     double iqsf_heading_rate_rad = 2.0 * 3.14159265358979323846 / 180.0;
     double iqsf_gyro_rate_rad = 2.0 * 3.14159265358979323846 / 180.0;
     // Heading measurement.
-    // Not the 1.4 deg RMS of a single detected stance's magnetic heading: its error is correlated
-    // over tens of metres and the filter's yaw process noise (sized for real gyros) is ~100x the
-    // drift of simulated ones, so a small sigma over-weights each stance (README "Magnetic heading").
-    double heading_sigma_rad = 20.0 * 3.14159265358979323846 / 180.0;
+    // Not the 1.2-1.4 deg RMS of a single detected stance's magnetic heading: its error is
+    // correlated over tens of metres of local field, so a sigma that small over-weights each
+    // stance. 12 deg is the best of 10/12/15/20 on held-out seeds (mall + office 6-10, each seed
+    // on its own calibration loop; README "Magnetic heading").
+    double heading_sigma_rad = 12.0 * 3.14159265358979323846 / 180.0;
     double gate_chi2 = 6.63;               // innovation gate, chi2(1) at 99 %
 };
 
