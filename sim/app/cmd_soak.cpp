@@ -186,8 +186,9 @@ template <typename S> int soak(double hours, const std::string& scenario_name, s
     const double rss_growth = rss_max - rss_first;
     const bool ok_llt = total_llt_fail == 0, ok_nan = total_nonfinite == 0, ok_sym = worst_asym <= asym_bound,
                ok_rss = rss_growth <= 4.0 && rss_q4 - rss_q1 <= 1.0;
-    // A median over fewer than 8 chunks is one noisy chunk away from a false slowdown.
-    const bool judge_fps = q >= 8;
+    // A median over fewer chunks is one noisy chunk away from a false slowdown.
+    constexpr std::size_t kMinChunksPerQuarter = 8;
+    const bool judge_fps = q >= kMinChunksPerQuarter;
     const bool ok_fps = !judge_fps || fps_last >= 0.7 * fps_first;
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     std::printf("covariance: %llu Cholesky checks, %llu failed; max asymmetry %.2e (bound %.0e)%s\n",
@@ -198,9 +199,12 @@ template <typename S> int soak(double hours, const std::string& scenario_name, s
                 "%.1f, last quarter %.1f MB (bound +1)%s\n",
                 rss_first, rss_max, rss_growth, rss_q1, rss_q4, ok_rss ? "" : "  VIOLATION");
     std::printf("throughput (pipeline only, frames per CPU second): min %.0f, max %.0f; median first quarter %.0f, "
-                "last quarter %.0f (%.2fx, bound 0.7x)%s\n",
-                fps_min, fps_max, fps_first, fps_last, fps_last / fps_first,
-                !judge_fps ? "; not judged: fewer than 8 chunks a quarter" : (ok_fps ? "" : "  VIOLATION"));
+                "last quarter %.0f (%.2fx, bound 0.7x)",
+                fps_min, fps_max, fps_first, fps_last, fps_last / fps_first);
+    if (!judge_fps)
+        std::printf("; not judged: fewer than %zu chunks a quarter\n", kMinChunksPerQuarter);
+    else
+        std::printf("%s\n", ok_fps ? "" : "  VIOLATION");
     std::printf("health: zupt %u, clamped floor %u ceiling %u, rejected %u, time gaps %u, reversals %u, "
                 "heading updates %u\n",
                 h.zupt_updates, h.variance_clamped_floor, h.variance_clamped_ceiling,

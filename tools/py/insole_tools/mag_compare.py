@@ -31,6 +31,7 @@ def main():
     ap.add_argument("--scenarios", default="mall office")
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--first-seed", type=int, default=1)
+    ap.add_argument("--methods", default=" ".join(METHODS), help="the methods that were run")
     a = ap.parse_args()
     out = []
     for sc in a.scenarios.split():
@@ -38,7 +39,7 @@ def main():
         out.append("| method | landmark mean (m) | landmark max (m) | per-seed means (m) | |final heading err| (deg) | aid fired / seed | precision |")
         out.append("|---|---|---|---|---|---|---|")
         base = {}
-        for m in METHODS:
+        for m in [m for m in METHODS if m in a.methods.split()]:
             means, maxes, heads, fired, prec = [], [], [], [], []
             for s in range(a.first_seed, a.first_seed + a.seeds):
                 p = os.path.join(a.dir, f"{sc}_s{s}")

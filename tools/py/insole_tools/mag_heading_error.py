@@ -10,7 +10,11 @@ term. With a field free of local disturbances (a scenario without "scatter") wha
 the magnetometer chain itself. Diagnostic only: nothing of it feeds the navigator.
 
     python tools/py/insole_tools/mag_heading_error.py DETECTOR.csv TRUTH.csv
-        [--max-rms-deg X] [--max-one-cycle-deg Y]   (exit 1 when a bound is exceeded)
+        [--applied] [--max-rms-deg X] [--max-one-cycle-deg Y]   (exit 1 when a bound is exceeded)
+
+--applied keeps only the stances whose heading update was applied (the detector CSV's `applied`
+column): the measurements the filter actually took. Its median, 99th percentile and maximum
+|error| are printed too.
 """
 import argparse
 import math
@@ -35,13 +39,15 @@ def read_csv(path, need):
     return {h: a[:, i] for i, h in enumerate(hdr)}
 
 
-def heading_error(det, truth):
-    """Per valid stance: (true heading, error), radians."""
+def heading_error(det, truth, applied=False):
+    """Per valid (or applied) stance: (true heading, error), radians."""
     ok = det['valid'] > 0.5
+    if applied:
+        ok &= det['applied'] > 0.5
     t = det['t'][ok]
     yaw = np.unwrap(truth['yaw'])
     if t.size == 0:
-        raise SystemExit('mag_heading_error: no valid stance in the detector CSV')
+        raise SystemExit('mag_heading_error: no %s stance in the detector CSV' % ('applied' if applied else 'valid'))
     if t[0] < truth['t'][0] or t[-1] > truth['t'][-1]:
         raise SystemExit('mag_heading_error: stances at %.2f..%.2f s lie outside the truth (%.2f..%.2f s)' % (
             t[0], t[-1], truth['t'][0], truth['t'][-1]))
@@ -62,12 +68,13 @@ def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('detector')
     ap.add_argument('truth')
+    ap.add_argument('--applied', action='store_true')
     ap.add_argument('--max-rms-deg', type=float)
     ap.add_argument('--max-one-cycle-deg', type=float)
     a = ap.parse_args(argv[1:])
-    det = read_csv(a.detector, ['t', 'valid', 'psi_mag'])
+    det = read_csv(a.detector, ['t', 'valid', 'psi_mag'] + (['applied'] if a.applied else []))
     truth = read_csv(a.truth, ['t', 'yaw'])
-    psi, e = heading_error(det, truth)
+    psi, e = heading_error(det, truth, a.applied)
     f = fit(psi, e)
     d = math.degrees
     rms = d(float(np.sqrt(np.mean(e ** 2))))
@@ -75,6 +82,9 @@ def main(argv):
           'constant %.3f, one-cycle %.3f deg (phase %.0f deg), two-cycle %.3f deg, residual %.3f deg RMS' % (
               e.size, d(float(np.mean(e))), rms, d(f['const']), d(f['one_cycle']), d(f['one_cycle_phase']),
               d(f['two_cycle']), d(f['residual_rms'])))
+    if a.applied:
+        q = np.degrees(np.percentile(np.abs(e), [50, 99, 100]))
+        print('applied updates: |error| median %.2f deg, 99th percentile %.2f deg, max %.2f deg' % tuple(q))
     bad = False
     if a.max_rms_deg is not None and not rms <= a.max_rms_deg:
         print('mag_heading_error: FAIL RMS %.3f deg > %.3f deg' % (rms, a.max_rms_deg))
