@@ -283,7 +283,7 @@ std::string board_loop_text(const SerialCounts& c) {
 
 insole::recording_info_t serial_recording_info(const std::string& board_name, const SerialOptions& opt) {
     const world::Board board = world::load_board(board_name);
-    const nav::SensorNoise filter;
+    const nav::SensorNoise filter = world::filter_noise(board);
     const nlohmann::json j = {
         {"generator", "insole record"},
         {"device", opt.device},
@@ -291,7 +291,7 @@ insole::recording_info_t serial_recording_info(const std::string& board_name, co
         {"stream", stream_mode_name(opt.mode)},
         {"board_file", board.source},
         {"board", world::board_info_json(board)},
-        // As `insole sim`: the navigator's own process-noise defaults.
+        // As `insole sim`: the navigator's white-noise defaults, the board's bias random walks.
         {"noise",
          {{"gyro_noise_rad_s", filter.gyro_noise_rad_s},
           {"accel_noise_m_s2", filter.accel_noise_m_s2},

@@ -1,6 +1,7 @@
 // Scenario files, path and gait geometry, determinism of the simulated world.
 #include "insole/recording/recording.hpp"
 #include "insole/recording/trajectory_csv.hpp"
+#include "insole/world/board.hpp"
 #include "insole/world/error.hpp"
 #include "insole/world/motion.hpp"
 #include "insole/world/scenario.hpp"
@@ -194,6 +195,11 @@ TEST(WorldSimulate, SameSeedSameBytesOtherSeedOtherBytes) {
     EXPECT_EQ(rec.report.problem_count, 0u);
     EXPECT_GT(rec.report.raw_frames_skipped, 1000u);
     EXPECT_TRUE(has_substr(rec.info.json, "\"board\""));
+    // The navigator reads the board's bias random walks from the recording, not its own defaults.
+    const nlohmann::json noise = nlohmann::json::parse(rec.info.json).at("noise");
+    EXPECT_DOUBLE_EQ(noise.at("gyro_bias_rw_rad_s2").get<double>(), filter_noise(board).gyro_bias_rw_rad_s2);
+    EXPECT_DOUBLE_EQ(noise.at("accel_bias_rw_m_s3").get<double>(), filter_noise(board).accel_bias_rw_m_s3);
+    EXPECT_DOUBLE_EQ(noise.at("gyro_noise_rad_s").get<double>(), insole::nav::SensorNoise{}.gyro_noise_rad_s);
     const auto truth = insole::recording::read_trajectory_csv(temp_path("a_truth.csv"));
     EXPECT_EQ(truth.size(), rec.report.raw_frames_skipped);
     EXPECT_NEAR(truth.back().pos_m[0], 6.5, 1e-9);

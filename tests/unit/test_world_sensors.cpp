@@ -15,6 +15,7 @@ namespace {
 
 using namespace insole::world;
 using Eigen::Vector3d;
+using insole::nav::SensorNoise;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 Board clean_board() {
@@ -224,6 +225,32 @@ TEST(WorldBoard, BadBoardFilesNameTheKey) {
 }  // namespace
 
 namespace {
+
+// The filter's bias random walk for a simulated board (filter_noise) against the wander of the
+// array's fused bias that the simulator makes: a Gauss-Markov bias (std s, time constant T) per
+// IMU changes over dt with variance 2 s^2 (1 - e^(-dt/T)), and the mean of N independent ones
+// with 1/N of that. The random walk must match it over the 1-2 s between heading updates and
+// never understate it up to T (a filter that believes its bias steadier than it is follows
+// every heading error). insole_v1: 0.005 deg/s, 100 s, 8 IMUs -> 4.36e-6 rad/s per sqrt(s).
+TEST(WorldBoard, FilterBiasRandomWalkMatchesTheArraysGaussMarkovBias) {
+    const Board b = load_board(kDefaultBoard);
+    const SensorNoise n = filter_noise(b);
+    const double gm_gyro = b.model.gyro_bias_instability_dps * kDeg;
+    const double gm_accel = b.model.accel_bias_instability_ug * 1e-6 * 9.80665;
+    const double tau = b.model.bias_correlation_s, imus = insole::nav::kArrayImuCount;
+    const auto fused_wander = [&](double s, double dt) { return std::sqrt(2.0 * s * s * (1.0 - std::exp(-dt / tau)) / imus); };
+    EXPECT_NEAR(n.gyro_bias_rw_rad_s2, 4.36e-6, 0.01e-6);
+    for (double dt : {1.0, 2.0}) {
+        EXPECT_NEAR(n.gyro_bias_rw_rad_s2 * std::sqrt(dt), fused_wander(gm_gyro, dt), 0.01 * fused_wander(gm_gyro, dt));
+        EXPECT_NEAR(n.accel_bias_rw_m_s3 * std::sqrt(dt), fused_wander(gm_accel, dt), 0.01 * fused_wander(gm_accel, dt));
+    }
+    for (double dt : {10.0, 50.0, tau}) EXPECT_GE(n.gyro_bias_rw_rad_s2 * std::sqrt(dt), fused_wander(gm_gyro, dt));
+    // The white noise stays the navigator's (it also covers heel-strike vibration).
+    EXPECT_EQ(n.gyro_noise_rad_s, SensorNoise{}.gyro_noise_rad_s);
+    EXPECT_EQ(n.accel_noise_m_s2, SensorNoise{}.accel_noise_m_s2);
+    // A board without in-run instability still leaves the filter a (small) bias walk.
+    EXPECT_GT(filter_noise(clean_board()).gyro_bias_rw_rad_s2, 0.0);
+}
 
 // Realism: Allan deviation of the simulated stationary gyro (8 IMUs x 3 axes, 30 min) against the
 // configured white noise N and Gauss-Markov bias (std s, time constant T):

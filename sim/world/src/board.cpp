@@ -126,6 +126,19 @@ Board parse_board(const nlohmann::json& j, const std::string& source) {
 
 double accel_lsb_per_g(int range_g) { return 32768.0 / range_g; }
 
+nav::SensorNoise filter_noise(const Board& b) {
+    const SensorErrorModel& m = b.model;
+    const double deg = 3.14159265358979323846 / 180.0;
+    const double g0 = 9.80665;
+    // A floor, so a board file without in-run instability still lets the filter move its bias.
+    const double min_rw = 1e-7;
+    const double per_sqrt_s = std::sqrt(2.0 / m.bias_correlation_s) / std::sqrt(static_cast<double>(nav::kArrayImuCount));
+    nav::SensorNoise n;
+    n.gyro_bias_rw_rad_s2 = std::fmax(min_rw, m.gyro_bias_instability_dps * deg * per_sqrt_s);
+    n.accel_bias_rw_m_s3 = std::fmax(min_rw, m.accel_bias_instability_ug * 1e-6 * g0 * per_sqrt_s);
+    return n;
+}
+
 double gyro_lsb_per_dps(int range_dps) {
     switch (range_dps) {  // MPU9250 datasheet table (not 32768/range, which is 16.384 at 2000)
         case 250: return 131.0;

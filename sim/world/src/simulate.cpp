@@ -83,7 +83,7 @@ nlohmann::json info_json(const Scenario& s, const Board& b, const ImuArrayModel&
     const double n = static_cast<double>(nav::kArrayImuCount);
     const SensorErrorModel& m = b.model;
     const double deg = 3.14159265358979323846 / 180.0;
-    const nav::SensorNoise filter;
+    const nav::SensorNoise filter = filter_noise(b);
     return {{"generator", "insole sim"},
             {"scenario", s.name},
             {"scenario_file", s.source},
@@ -95,10 +95,8 @@ nlohmann::json info_json(const Scenario& s, const Board& b, const ImuArrayModel&
              {{"window_steps", s.qsf_label.window_steps},
               {"max_direction_change_deg", s.qsf_label.max_direction_change_rad / deg},
               {"max_magnitude_change_ut", s.qsf_label.max_magnitude_change_ut}}},
-            // The filter's process noise must also cover heel-strike vibration and model error, so
-            // the recording carries the navigator's own defaults (the fused datasheet white noise,
-            // about 1.2e-3 rad/s and 0.02 m/s^2 per sample, made ZUPT 5-10x worse on 'straight');
-            // the datasheet figures of the board are kept beside them for reference.
+            // The filter's process noise (filter_noise: the navigator's white-noise defaults, the
+            // board's bias random walks); the datasheet figures of the board are kept beside it.
             {"noise",
              {{"gyro_noise_rad_s", filter.gyro_noise_rad_s},
               {"accel_noise_m_s2", filter.accel_noise_m_s2},

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "insole/nav/array_fusion.hpp"
+#include "insole/nav/config.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -57,6 +58,17 @@ double gyro_lsb_per_dps(int range_dps);     // 2000 -> 16.4
 Board load_board(const std::string& name_or_path);
 // The same on a board file's text already in memory (fuzzing); `source` stands for the path.
 Board parse_board_text(const std::string& json_text, const std::string& source);
+
+// The navigator's process noise for a recording of this board (the INSOLE_INFO "noise" block).
+// The white-noise figures stay the navigator's defaults: they must also cover heel-strike
+// vibration and model error (the fused datasheet white noise, about 1.2e-3 rad/s and 0.02 m/s^2
+// per sample, made ZUPT 5-10x worse on 'straight'). The bias random walks are the board's own:
+// the Gauss-Markov in-run instability sigma with correlation time tau grows like a random walk
+// of intensity sigma sqrt(2/tau) over times short against tau, and the array's kArrayImuCount
+// independent biases average to 1/sqrt(N) of it. With the filter's default (1e-5 rad/s per
+// sqrt(s), sized on real recordings) the simulated board's gyro bias, 4.4e-6, was forgotten
+// twice as fast as it wanders (README "The bias random walk of a simulated board").
+nav::SensorNoise filter_noise(const Board& b);
 
 // The decode part for INSOLE_INFO: {"format","name","accel_range_g","gyro_range_dps",
 // "imus":[{"position_m","mounting_bs","asa"}...]}.
