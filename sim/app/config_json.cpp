@@ -19,7 +19,7 @@ using nlohmann::json;
 static_assert(sizeof(nav::SensorNoise) == 4 * sizeof(double), "SensorNoise changed: update visit()");
 static_assert(sizeof(nav::ShoeConfig) == 9 * sizeof(double) + sizeof(double) /* bool, padded */,
               "ShoeConfig changed: update visit()");
-static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two bools, padded */ + 14 * sizeof(double) +
+static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two bools, padded */ + 15 * sizeof(double) +
                                             sizeof(double) /* gradient_term, padded */,
               "MagConfig changed: update visit()");
 static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 14 * sizeof(double) +
@@ -62,6 +62,7 @@ template <typename V> void visit(nav::MagConfig& m, V& v) {
     v.field("gradient_term", m.gradient_term);
     v.field("sigma_grad_ut", m.sigma_grad_ut);
     v.field("qsf_mag_rate_ut", m.qsf_mag_rate_ut);
+    v.field("iqsf_mag_rate_ut", m.iqsf_mag_rate_ut);
     v.field("iqsf_heading_rate_rad", m.iqsf_heading_rate_rad);
     v.field("iqsf_gyro_rate_rad", m.iqsf_gyro_rate_rad);
     v.field("heading_sigma_rad", m.heading_sigma_rad);

@@ -2,7 +2,7 @@
 // Cortex-M4 image `insole_fw_qemu_fixed` reads over semihosting. Little-endian, byte-wise, no
 // padding assumptions; freestanding (<cstdint> only).
 //
-//   header (208 B): magic "INSFXV02", u32 samples, u32 steps, u32 reserved, then 22 doubles
+//   header (208 B): magic "INSFXV03", u32 samples, u32 steps, u32 reserved, then 23 doubles
 //                   (IEEE bits as u64): the ShoeConfig, rate and gravity, the MagConfig fields used
 //                   (gradient_term as 0/1 and sigma_grad_ut last)
 //   sample (32 B):  i32 accel[3] Q20, i32 gyro[3] Q24, u32 dt_us, u8 flags, 3 pad
@@ -23,7 +23,7 @@ namespace insole::fxv {
 
 constexpr std::uint32_t kHeaderSize = 208;
 constexpr std::uint32_t kRecordSize = 32;
-constexpr char kMagic[8] = {'I', 'N', 'S', 'F', 'X', 'V', '0', '2'};
+constexpr char kMagic[8] = {'I', 'N', 'S', 'F', 'X', 'V', '0', '3'};
 
 struct Header {
     std::uint32_t samples = 0, steps = 0;
@@ -101,6 +101,7 @@ template <typename F> void each_double(Header& h, F&& f) {
     f(h.mag.sigma_mag_ut);
     f(h.mag.gamma);
     f(h.mag.qsf_mag_rate_ut);
+    f(h.mag.iqsf_mag_rate_ut);
     f(h.mag.iqsf_heading_rate_rad);
     f(h.mag.iqsf_gyro_rate_rad);
     double grad = h.mag.gradient_term ? 1.0 : 0.0;
@@ -108,6 +109,9 @@ template <typename F> void each_double(Header& h, F&& f) {
     h.mag.gradient_term = grad != 0.0;
     f(h.mag.sigma_grad_ut);
 }
+
+// 20 bytes before the doubles; each_double visits 23 of them.
+static_assert(20 + 23 * 8 <= kHeaderSize, "the header's doubles no longer fit");
 
 inline void encode(Header h, std::uint8_t* p) {
     for (std::uint32_t i = 0; i < kHeaderSize; ++i) p[i] = 0;

@@ -1,5 +1,6 @@
 // Magnetic heading aid: features, calibration fits, detectors, the navigator's heading update.
 #include "insole/nav/array_fusion.hpp"
+#include "insole/nav/fixed_detectors.hpp"
 #include "insole/nav/mag_calibration.hpp"
 #include "insole/nav/mag_features.hpp"
 #include "insole/nav/navigator.hpp"
@@ -394,6 +395,33 @@ TEST(QsfDetector, GradientTermOffLeavesTUnchanged) {
     }
 }
 
+// QSF and iQSF each have their own magnitude threshold: a 0.5 uT step passes one and fails the
+// other, in float and in fixed point, whichever way round they are set.
+TEST(QsfDetector, QsfAndIqsfMagnitudeThresholdsAreIndependent) {
+    for (const bool qsf_tighter : {true, false}) {
+        SCOPED_TRACE(qsf_tighter);
+        nav::MagConfig mc;
+        mc.qsf_mag_rate_ut = qsf_tighter ? 0.35 : 1.0;
+        mc.iqsf_mag_rate_ut = qsf_tighter ? 1.0 : 0.35;
+        nav::QsfDetector<double> d;
+        nav::fx::QsfDetectorFx fixed;
+        d.configure(mc);
+        fixed.configure(mc);
+        nav::QsfDecision<double> r;
+        nav::fx::QsfDecisionFx rf;
+        for (int k = 0; k < 5; ++k) {
+            const double mag = 49.0 + 0.5 * k;  // 0.5 uT per step, heading constant
+            r = d.push(0.1, 0.1, 1.1, mag);
+            rf = fixed.push(nav::fx::angle_bam(0.1), nav::fx::angle_bam(0.1), nav::fx::angle_bam(1.1), nav::fx::mag_q(mag));
+        }
+        ASSERT_TRUE(r.ready && rf.ready);
+        EXPECT_EQ(r.qsf, !qsf_tighter);
+        EXPECT_EQ(r.iqsf, qsf_tighter);
+        EXPECT_EQ(rf.qsf, r.qsf);
+        EXPECT_EQ(rf.iqsf, r.iqsf);
+    }
+}
+
 // The statistics behind the decisions (what `insole roc` sweeps) agree with the decisions.
 TEST(QsfDetector, StatisticsMatchDecisions) {
     nav::MagConfig mc;
@@ -409,7 +437,7 @@ TEST(QsfDetector, StatisticsMatchDecisions) {
         EXPECT_EQ(r.proposed, r.glrt < mc.gamma);
     }
     EXPECT_NEAR(r.qsf_stat, 2.6, 1e-9);                    // the 49.4 -> 52.0 step
-    EXPECT_NEAR(r.iqsf_stat, 2.6 / mc.qsf_mag_rate_ut, 1e-9);
+    EXPECT_NEAR(r.iqsf_stat, 2.6 / mc.iqsf_mag_rate_ut, 1e-9);
     EXPECT_FALSE(r.qsf);
     d.reset();
     for (int k = 0; k < 5; ++k) r = d.push(0.0, 0.0, 1.1, k == 4 ? std::nan("") : 49.0);

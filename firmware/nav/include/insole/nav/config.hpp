@@ -66,8 +66,10 @@ struct MagConfig {
     // a spread (fewer than 3 magnetometers, a single-IMU recording) contributes 0.
     bool gradient_term = false;
     double sigma_grad_ut = 0.1;
-    // QSF / iQSF thresholds (per-step rates).
-    double qsf_mag_rate_ut = 1.0;
+    // QSF / iQSF thresholds (per-step rates), each detector at the 'insole roc' point Pfa <= 0.05
+    // on mall + office (README "Magnetic heading": QSF 0.345 / 0.354 uT on the 5-seed sets).
+    double qsf_mag_rate_ut = 0.35;
+    double iqsf_mag_rate_ut = 1.0;         // iQSF's own magnitude threshold (with the two below)
     double iqsf_heading_rate_rad = 2.0 * 3.14159265358979323846 / 180.0;
     double iqsf_gyro_rate_rad = 2.0 * 3.14159265358979323846 / 180.0;
     // Heading measurement.

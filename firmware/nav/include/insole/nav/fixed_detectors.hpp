@@ -305,6 +305,7 @@ public:
         grad_on_ = c.gradient_term;
         gamma_q_ = static_cast<std::uint64_t>(to_int_sat(c.gamma * q, 0, INT64_MAX));
         qsf_mag_ = to_int_sat(c.qsf_mag_rate_ut * q, 0, INT64_MAX);
+        iqsf_mag_ = to_int_sat(c.iqsf_mag_rate_ut * q, 0, INT64_MAX);
         iqsf_psi_ = to_int_sat(c.iqsf_heading_rate_rad / rad_per_bam, 0, INT64_MAX);
         iqsf_gyro_ = to_int_sat(c.iqsf_gyro_rate_rad / rad_per_bam, 0, INT64_MAX);
         reset();
@@ -348,9 +349,8 @@ public:
                 const std::int64_t g = static_cast<std::int64_t>(cur.spread) - prev.spread;
                 tg = add_sat(tg, mul_scale(sq(g), k_grad_));
             }
-            const bool mag_ok = abs64(dmag) < qsf_mag_;
-            if (!mag_ok) qsf = false;
-            if (!(mag_ok && abs64(dpsi_mag) < iqsf_psi_ && abs64(dpsi_g) < iqsf_gyro_)) iqsf = false;
+            if (!(abs64(dmag) < qsf_mag_)) qsf = false;
+            if (!(abs64(dmag) < iqsf_mag_ && abs64(dpsi_mag) < iqsf_psi_ && abs64(dpsi_g) < iqsf_gyro_)) iqsf = false;
         }
         if (grad_on_) t = add_sat(t, tg);
         d.glrt_grad_q16 = tg;
@@ -375,7 +375,7 @@ private:
     Scale k_psi_{}, k_incl_{}, k_mag_{}, k_grad_{};
     bool grad_on_ = false;
     std::uint64_t gamma_q_ = 0;
-    std::int64_t qsf_mag_ = 0, iqsf_psi_ = 0, iqsf_gyro_ = 0;
+    std::int64_t qsf_mag_ = 0, iqsf_mag_ = 0, iqsf_psi_ = 0, iqsf_gyro_ = 0;
 };
 
 }  // namespace insole::nav::fx

@@ -50,6 +50,7 @@ public:
         grad_on_ = c.gradient_term;
         gamma_ = S(c.gamma);
         qsf_mag_ = S(c.qsf_mag_rate_ut);
+        iqsf_mag_ = S(c.iqsf_mag_rate_ut);
         iqsf_psi_ = S(c.iqsf_heading_rate_rad);
         iqsf_gyro_ = S(c.iqsf_gyro_rate_rad);
         reset();
@@ -93,7 +94,7 @@ public:
                 const S g = cur.spread - prev.spread;
                 tg += g * g * inv_var_grad_;
             }
-            const S r_mag = fabs(dmag) / qsf_mag_, r_psi = fabs(dpsi_mag) / iqsf_psi_, r_g = fabs(dpsi_g) / iqsf_gyro_;
+            const S r_mag = fabs(dmag) / iqsf_mag_, r_psi = fabs(dpsi_mag) / iqsf_psi_, r_g = fabs(dpsi_g) / iqsf_gyro_;
             const S r = r_mag > r_psi ? (r_mag > r_g ? r_mag : r_g) : (r_psi > r_g ? r_psi : r_g);
             if (!(fabs(dmag) <= qmax)) qmax = fabs(dmag);
             if (!(r <= imax)) imax = r;
@@ -125,7 +126,7 @@ private:
     std::uint32_t n_ = 0, head_ = 0, w_ = 3;
     S inv_var_psi_ = S(1), inv_var_incl_ = S(1), inv_var_mag_ = S(1), inv_var_grad_ = S(1), gamma_ = S(1);
     bool grad_on_ = false;
-    S qsf_mag_ = S(1), iqsf_psi_ = S(0), iqsf_gyro_ = S(0);
+    S qsf_mag_ = S(1), iqsf_mag_ = S(1), iqsf_psi_ = S(0), iqsf_gyro_ = S(0);
 };
 
 }  // namespace insole::nav
