@@ -78,7 +78,7 @@ inline double get_f64(const std::uint8_t* p) {
 }
 
 // The doubles of the header in their fixed order.
-template <typename F> void each_double(Header& h, F&& f) {
+template <typename F> constexpr void each_double(Header& h, F&& f) {
     f(h.shoe.window_s);
     f(h.shoe.sigma_a_m_s2);
     f(h.shoe.sigma_w_rad_s);
@@ -110,8 +110,15 @@ template <typename F> void each_double(Header& h, F&& f) {
     f(h.mag.sigma_grad_ut);
 }
 
-// 20 bytes before the doubles; each_double visits 23 of them.
-static_assert(20 + 23 * 8 <= kHeaderSize, "the header's doubles no longer fit");
+// The doubles must fit after the 20 bytes of magic, counts and reserved word.
+constexpr std::uint32_t header_double_count() {
+    Header h{};
+    std::uint32_t n = 0;
+    each_double(h, [&n](double&) { ++n; });
+    return n;
+}
+static_assert(20 + 8 * header_double_count() <= kHeaderSize, "the header's doubles no longer fit");
+static_assert(header_double_count() == 23, "the header's fields changed: bump kMagic and the comment above");
 
 inline void encode(Header h, std::uint8_t* p) {
     for (std::uint32_t i = 0; i < kHeaderSize; ++i) p[i] = 0;
