@@ -26,9 +26,7 @@ import sys
 
 import numpy as np
 
-
-def _wrap(x):
-    return (x + np.pi) % (2.0 * np.pi) - np.pi
+from score import wrap_pi
 
 
 def heading_coverage_deg(psi_rad):
@@ -70,8 +68,8 @@ def field_stats(det, declination_rad=0.0, sigma_mag_ut=0.25, sigma_incl_rad=math
     A = np.column_stack([x, y, np.ones_like(x)])
     sol = np.linalg.lstsq(A, x * x + y * y, rcond=None)[0]
     cx, cy = 0.5 * sol[0], 0.5 * sol[1]
-    e = _wrap(np.arctan2(-(y - cy), x - cx) - v['psi_ins'])
-    e = _wrap(e - math.atan2(float(np.sin(e).mean()), float(np.cos(e).mean())))
+    e = wrap_pi(np.arctan2(-(y - cy), x - cx) - v['psi_ins'])
+    e = wrap_pi(e - math.atan2(float(np.sin(e).mean()), float(np.cos(e).mean())))
     out['scatter_deg'] = float(np.degrees(1.4826 * np.median(np.abs(e))))
     out['scatter_rms_deg'] = float(np.degrees(np.sqrt(np.mean(e * e))))
     return out

@@ -14,6 +14,8 @@ import sys
 
 import numpy as np
 
+from score import wrap_pi
+
 
 def load(path):
     with open(path) as f:
@@ -46,7 +48,7 @@ def main(argv):
     r = le[m] / lt[m]
     print(f"steps {m.sum()}, step length est/true: mean {r.mean():.4f} std {r.std():.4f}; "
           f"distance est {le.sum():.1f} m, true {lt.sum():.1f} m")
-    dirr = np.degrees((he - ht + np.pi) % (2 * np.pi) - np.pi)[m]
+    dirr = np.degrees(wrap_pi(he - ht))[m]
     print(f"step direction error: mean {dirr.mean():+.2f} deg, RMS {np.sqrt(np.mean(dirr ** 2)):.2f} deg")
 
     def rebuild(L, th):

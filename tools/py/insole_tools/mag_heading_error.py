@@ -10,11 +10,16 @@ term. With a field free of local disturbances (a scenario without "scatter") wha
 the magnetometer chain itself. Diagnostic only: nothing of it feeds the navigator.
 
     python tools/py/insole_tools/mag_heading_error.py DETECTOR.csv TRUTH.csv
-        [--applied] [--max-rms-deg X] [--max-one-cycle-deg Y]   (exit 1 when a bound is exceeded)
+        [--applied] [--field-window UT DEG] [--traj TRAJ.csv --blocks S]
+        [--max-rms-deg X] [--max-one-cycle-deg Y]   (exit 1 when a bound is exceeded)
 
 --applied keeps only the stances whose heading update was applied (the detector CSV's `applied`
 column): the measurements the filter actually took. Its median, 99th percentile and maximum
 |error| are printed too.
+--field-window UT DEG keeps only the stances whose |m| and inclination lie within UT and DEG of
+their medians over the valid stances: what an absolute field check would keep.
+--traj TRAJ.csv --blocks S prints, per S seconds of the walk, the mean error of the kept stances
+and the mean heading error of the trajectory (`insole replay --csv`) at those stances.
 """
 import argparse
 import math
@@ -22,9 +27,7 @@ import sys
 
 import numpy as np
 
-
-def wrap(a):
-    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
+from score import read_csv as read_columns, wrap_pi
 
 
 def read_csv(path, need):
@@ -33,17 +36,27 @@ def read_csv(path, need):
     missing = [c for c in need if c not in hdr]
     if missing:
         raise SystemExit('mag_heading_error: %s: no column %s (header %s)' % (path, ', '.join(missing), ','.join(hdr)))
-    a = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2)
-    if a.shape[0] == 0:
+    d = read_columns(path) if sum(1 for _ in open(path)) > 1 else {}
+    if not d or d[need[0]].size == 0:
         raise SystemExit('mag_heading_error: %s: no rows' % path)
-    return {h: a[:, i] for i, h in enumerate(hdr)}
+    return d
 
 
-def heading_error(det, truth, applied=False):
-    """Per valid (or applied) stance: (true heading, error), radians."""
+def kept(det, applied=False, field_window=None):
+    """The stances to score: valid, optionally applied, optionally near the median field."""
     ok = det['valid'] > 0.5
     if applied:
         ok &= det['applied'] > 0.5
+    if field_window is not None:
+        v = det['valid'] > 0.5
+        ut, deg = field_window
+        ok &= np.abs(det['mag_ut'] - np.median(det['mag_ut'][v])) <= ut
+        ok &= np.abs(det['incl'] - np.median(det['incl'][v])) <= math.radians(deg)
+    return ok
+
+
+def heading_error(det, truth, ok):
+    """Per kept stance: (time, true heading, error), radians."""
     t = det['t'][ok]
     yaw = np.unwrap(truth['yaw'])
     if t.size == 0:
@@ -52,7 +65,7 @@ def heading_error(det, truth, applied=False):
         raise SystemExit('mag_heading_error: stances at %.2f..%.2f s lie outside the truth (%.2f..%.2f s)' % (
             t[0], t[-1], truth['t'][0], truth['t'][-1]))
     psi = np.interp(t, truth['t'], yaw)
-    return wrap(psi), wrap(det['psi_mag'][ok] - psi)
+    return t, wrap_pi(psi), wrap_pi(det['psi_mag'][ok] - psi)
 
 
 def fit(psi, e):
@@ -69,12 +82,20 @@ def main(argv):
     ap.add_argument('detector')
     ap.add_argument('truth')
     ap.add_argument('--applied', action='store_true')
+    ap.add_argument('--field-window', type=float, nargs=2, metavar=('UT', 'DEG'))
+    ap.add_argument('--traj', help='trajectory CSV of the same replay (for --blocks)')
+    ap.add_argument('--blocks', type=float, metavar='S', help='per-S-seconds means (needs --traj)')
     ap.add_argument('--max-rms-deg', type=float)
     ap.add_argument('--max-one-cycle-deg', type=float)
     a = ap.parse_args(argv[1:])
-    det = read_csv(a.detector, ['t', 'valid', 'psi_mag'] + (['applied'] if a.applied else []))
+    if (a.blocks is None) != (a.traj is None):
+        ap.error('--blocks and --traj go together')
+    if a.blocks is not None and not a.blocks > 0:
+        ap.error('--blocks needs a positive number of seconds')
+    det = read_csv(a.detector, ['t', 'valid', 'psi_mag'] + (['applied'] if a.applied else []) +
+                   (['mag_ut', 'incl'] if a.field_window else []))
     truth = read_csv(a.truth, ['t', 'yaw'])
-    psi, e = heading_error(det, truth, a.applied)
+    t, psi, e = heading_error(det, truth, kept(det, a.applied, a.field_window))
     f = fit(psi, e)
     d = math.degrees
     rms = d(float(np.sqrt(np.mean(e ** 2))))
@@ -85,6 +106,14 @@ def main(argv):
     if a.applied:
         q = np.degrees(np.percentile(np.abs(e), [50, 99, 100]))
         print('applied updates: |error| median %.2f deg, 99th percentile %.2f deg, max %.2f deg' % tuple(q))
+    if a.blocks is not None:
+        traj = read_csv(a.traj, ['t', 'yaw'])
+        ins = wrap_pi(np.interp(t, traj['t'], np.unwrap(traj['yaw'])) - np.interp(t, truth['t'], np.unwrap(truth['yaw'])))
+        for t0 in np.arange(0.0, t[-1] + a.blocks, a.blocks):
+            m = (t >= t0) & (t < t0 + a.blocks)
+            if m.any():
+                print('%6.0f-%.0f s: %4d stances, magnetic error mean %+.2f deg, trajectory heading error mean %+.2f deg' % (
+                    t0, t0 + a.blocks, m.sum(), d(float(e[m].mean())), d(float(ins[m].mean()))))
     bad = False
     if a.max_rms_deg is not None and not rms <= a.max_rms_deg:
         print('mag_heading_error: FAIL RMS %.3f deg > %.3f deg' % (rms, a.max_rms_deg))

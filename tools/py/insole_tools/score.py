@@ -39,6 +39,11 @@ def read_traj(path):
     return {k: a[:, i] for i, k in enumerate(TRAJ_HEADER.split(','))}
 
 
+def wrap_pi(a):
+    """Angles (radians, scalar or array) wrapped into [-pi, pi)."""
+    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
+
+
 def read_csv(path):
     with open(path) as f:
         names = f.readline().strip().split(',')
