@@ -167,6 +167,7 @@ struct ReplayResult {
     std::uint64_t rows = 0;
     std::uint64_t stance_rows = 0;
     nav::HealthCounters health{};
+    nav::AlignmentReport<double> alignment{};
     std::uint32_t steps = 0;
     double distance_m = 0.0;
     std::array<double, 3> final_pos_m{};
@@ -288,6 +289,13 @@ ReplayResult run(recording::RecordingReader& reader, const std::string& path, co
         res.final_pos_m = row.pos_m;
     }
     res.health = navigator->health();
+    const nav::AlignmentReport<S>& a = navigator->alignment();
+    res.alignment.samples = a.samples;
+    res.alignment.blocks = a.blocks;
+    res.alignment.gyro_mean = a.gyro_mean.template cast<double>();
+    res.alignment.gyro_mean_se = a.gyro_mean_se.template cast<double>();
+    res.alignment.gyro_bias = a.gyro_bias.template cast<double>();
+    res.alignment.not_still = a.not_still;
     if (raw.fusion()) res.fusion.set_counters(raw.fusion()->counters());
     return res;
 }
@@ -355,6 +363,31 @@ void print_summary(const std::string& path, const recording::ReadReport& rep, co
                  rep.damage.empty() ? "" : " (recording damaged)", fusion_text(res).c_str());
 }
 
+std::string deg3(const Eigen::Vector3d& v, bool sign = true) {
+    char b[96];
+    const double k = 180.0 / 3.14159265358979323846;
+    std::snprintf(b, sizeof b, sign ? "[%+.3f %+.3f %+.3f]" : "[%.3f %.3f %.3f]", v.x() * k, v.y() * k, v.z() * k);
+    return b;
+}
+
+// The coarse alignment's gyro bias, and a warning when the start was not still
+// (NavConfig::gyro_bias_prior_rad_s).
+void print_alignment(const nav::AlignmentReport<double>& a, const nav::NavConfig& cfg) {
+    if (a.samples == 0) {
+        std::fprintf(stderr, "insole replay: alignment: never reached (no still run)\n");
+        return;
+    }
+    std::fprintf(stderr, "insole replay: alignment: %u still samples (%u blocks of %.2f s); gyro mean %s +- %s deg/s "
+                 "(standard error from the block means), bias used %s deg/s\n", a.samples, a.blocks, cfg.align_block_s,
+                 deg3(a.gyro_mean).c_str(), deg3(a.gyro_mean_se, false).c_str(), deg3(a.gyro_bias).c_str());
+    if (a.not_still)
+        std::fprintf(stderr, "insole replay: warning: the start was not still: the mean gyro scatters by more than the "
+                     "%.2f deg/s bias prior, so the bias was shrunk towards 0. The heading may drift by up to |mean - bias| = "
+                     "%.2f deg/s; stand still for a second before walking\n",
+                     cfg.gyro_bias_prior_rad_s * 180.0 / 3.14159265358979323846,
+                     (a.gyro_mean - a.gyro_bias).norm() * 180.0 / 3.14159265358979323846);
+}
+
 }  // namespace
 
 int run_replay(const Args& argv) {
@@ -414,6 +447,7 @@ int run_replay(const Args& argv) {
     extras.finish("insole replay");
     print_warnings(reader.report());
     print_summary(path, reader.report(), res);
+    print_alignment(res.alignment, cfg);
     if (res.raw_frames) std::fprintf(stderr, "insole replay: array fusion: %s\n", res.fusion.summary().c_str());
     if (const auto f = args.value("--fusion-json")) {
         std::FILE* out = std::fopen(f->c_str(), "w");

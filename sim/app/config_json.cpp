@@ -22,7 +22,7 @@ static_assert(sizeof(nav::ShoeConfig) == 9 * sizeof(double) + sizeof(double) /* 
 static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two bools, padded */ + 15 * sizeof(double) +
                                             sizeof(double) /* gradient_term, padded */,
               "MagConfig changed: update visit()");
-static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 14 * sizeof(double) +
+static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 16 * sizeof(double) +
                                             sizeof(double) /* uint32, padded */ + sizeof(nav::MagConfig),
               "NavConfig changed: update visit()");
 
@@ -83,6 +83,8 @@ template <typename V> void visit(nav::NavConfig& c, V& v) {
     v.field("init_gyro_bias_rad_s", c.init_gyro_bias_rad_s);
     v.field("init_accel_bias_m_s2", c.init_accel_bias_m_s2);
     v.field("align_s", c.align_s);
+    v.field("gyro_bias_prior_rad_s", c.gyro_bias_prior_rad_s);
+    v.field("align_block_s", c.align_block_s);
     v.field("align_max_s", c.align_max_s);
     v.field("initial_yaw_rad", c.initial_yaw_rad);
     v.field("step_min_swing_s", c.step_min_swing_s);

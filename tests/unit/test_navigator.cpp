@@ -61,3 +61,84 @@ TEST(Navigator, DropsNonFiniteAndNonIncreasingSamplesWithoutTouchingTheState) {
     s.t_us = 3500;
     EXPECT_TRUE(nav.process(s, out));
 }
+
+namespace {
+// A level foot standing for `still_s` after `fidget_s` of slow rotation (a person shifting
+// their weight: the stance test passes it), with a constant gyro bias and noise. Returns the
+// navigator's yaw at the end, which drifts at (true - estimated) z bias.
+template <typename S>
+double stand(Navigator<S>& nav, double fidget_amp_rad_s, double fidget_s, double still_s, const Vec3<double>& bg) {
+    const double rate = 200.0, kPi = 3.14159265358979323846;
+    std::mt19937 rng(11);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    NavOutput<S> out;
+    const long n = static_cast<long>((fidget_s + still_s) * rate);
+    for (long k = 0; k < n; ++k) {
+        const double t = static_cast<double>(k) / rate;
+        ImuSample<S> s;
+        s.t_us = static_cast<std::int64_t>(std::llround(t * 1e6));
+        const double a = t < fidget_s ? fidget_amp_rad_s : 0.0;
+        const Vec3<double> wander(0.6 * a * std::sin(2 * kPi * t / 1.2), 0.0, a * std::cos(2 * kPi * t / 1.6));
+        for (int i = 0; i < 3; ++i) {
+            s.accel(i) = S((i == 2 ? -9.80665 : 0.0) + 0.005 * n01(rng));
+            s.gyro(i) = S(bg(i) + wander(i) + 0.001 * n01(rng));
+        }
+        EXPECT_TRUE(nav.process(s, out));
+    }
+    EXPECT_EQ(out.mode, NavMode::Navigating);
+    return static_cast<double>(out.euler.z());
+}
+}  // namespace
+
+// The coarse alignment's gyro bias (NavConfig::gyro_bias_prior_rad_s): a still start keeps the
+// mean gyro, a fidgeting one (gx5_hallway trial 33: 1-3 deg/s of rotation during its first
+// "still" second) is shrunk towards 0 and flagged, and the heading drift that the mean's z part
+// would cause (ZUPTs never correct it) goes down accordingly.
+TEST(Navigator, AlignmentShrinksAFidgetingStartsGyroMeanAndFlagsIt) {
+    const Vec3<double> bg(0.004, -0.003, 0.004);  // 0.2 deg/s: inside the prior
+    NavConfig cfg;
+    const double p = cfg.gyro_bias_prior_rad_s;
+    ASSERT_GT(p, 0.0);
+
+    Navigator<double> still(cfg, 200.0);
+    const double yaw_still = stand(still, 0.0, 0.6, 60.0, bg);
+    const AlignmentReport<double>& rs = still.alignment();
+    EXPECT_GE(rs.samples, 100u);
+    EXPECT_EQ(rs.blocks, rs.samples / 20u);
+    EXPECT_FALSE(rs.not_still);
+    for (int i = 0; i < 3; ++i) {
+        EXPECT_LT(rs.gyro_mean_se(i), 0.05 * p);
+        EXPECT_NEAR(rs.gyro_bias(i), bg(i), 2e-4);  // the mean, barely shrunk (< 0.3 %)
+        EXPECT_NEAR(rs.gyro_bias(i), rs.gyro_mean(i), 3e-3 * std::fabs(rs.gyro_mean(i)));
+    }
+    EXPECT_LT(std::fabs(yaw_still), 60.0 * 2e-4);
+
+    const double amp = 0.06;  // 3.4 deg/s
+    Navigator<double> fidget(cfg, 200.0);
+    const double yaw_fidget = stand(fidget, amp, 0.6, 60.0, bg);
+    const AlignmentReport<double>& rf = fidget.alignment();
+    EXPECT_TRUE(rf.not_still);
+    EXPECT_GT(rf.gyro_mean_se.z(), p);
+    for (int i = 0; i < 3; ++i) {  // the MAP estimate, per axis
+        const double se2 = rf.gyro_mean_se(i) * rf.gyro_mean_se(i);
+        EXPECT_NEAR(rf.gyro_bias(i), rf.gyro_mean(i) * p * p / (p * p + se2), 1e-12);
+    }
+    const double err_mean = std::fabs(rf.gyro_mean.z() - bg.z()), err_bias = std::fabs(rf.gyro_bias.z() - bg.z());
+    EXPECT_GT(err_mean, 0.015);            // the wander's mean over the run: what the old rule kept
+    EXPECT_LT(err_bias, 0.4 * err_mean);
+    // The yaw drift of the minute standing still follows the bias error.
+    NavConfig off = cfg;
+    off.gyro_bias_prior_rad_s = 0.0;  // the mean as it is
+    Navigator<double> old_rule(off, 200.0);
+    const double yaw_old = stand(old_rule, amp, 0.6, 60.0, bg);
+    EXPECT_EQ(old_rule.alignment().gyro_bias, old_rule.alignment().gyro_mean);
+    EXPECT_FALSE(old_rule.alignment().not_still);
+    EXPECT_GT(std::fabs(yaw_old), 60.0 * 0.02);
+    EXPECT_LT(std::fabs(yaw_fidget), 0.4 * std::fabs(yaw_old));
+
+    // Single precision: the same decision and estimate.
+    Navigator<float> f(cfg, 200.0);
+    stand(f, amp, 0.6, 1.0, bg);
+    EXPECT_TRUE(f.alignment().not_still);
+    EXPECT_NEAR(f.alignment().gyro_bias.z(), rf.gyro_bias.z(), 1e-4);
+}

@@ -1,6 +1,7 @@
 #include "insole/nav/navigator.hpp"
 #include "insole/nav/profile.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace insole::nav {
@@ -22,6 +23,8 @@ Navigator<S, Pol>::Navigator(const NavConfig& cfg, double nominal_rate_hz) : cfg
     ekf_.init(cfg);
     const double need = std::ceil(cfg.align_s * rate);
     align_need_ = need < 1.0 ? 1u : static_cast<std::uint32_t>(need);
+    const double block = std::ceil(cfg.align_block_s * rate);
+    align_blk_need_ = block < 1.0 ? 1u : static_cast<std::uint32_t>(std::min(block, 1e9));
     const double swing = std::ceil(cfg.step_min_swing_s * rate);
     min_swing_samples_ = swing < 1.0 ? 1u : static_cast<std::uint32_t>(swing);
     const double stance_min = std::ceil(0.1 * rate);  // a stance shorter than 0.1 s is not a step's
@@ -83,12 +86,26 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::process(con
             align_f_sum_ += in.accel;
             align_w_sum_ += in.gyro;
             ++align_n_;
+            align_blk_sum_ += in.gyro;
+            if (++align_blk_n_ == align_blk_need_) {
+                const Vec3<S> m = align_blk_sum_ / S(align_blk_n_);
+                align_bm_sum_ += m;
+                align_bm_sq_ += m.cwiseProduct(m);
+                ++align_blocks_;
+                align_blk_sum_.setZero();
+                align_blk_n_ = 0;
+            }
         } else if (align_n_ >= static_cast<std::uint32_t>(shoe_.window())) {
             start_navigation();
         } else {
             align_f_sum_.setZero();
             align_w_sum_.setZero();
             align_n_ = 0;
+            align_blk_sum_.setZero();
+            align_bm_sum_.setZero();
+            align_bm_sq_.setZero();
+            align_blk_n_ = 0;
+            align_blocks_ = 0;
         }
         if (mode_ == NavMode::Aligning && (align_n_ >= align_need_ || timed_out)) {
             if (align_n_ == 0) {  // never still: level on this sample, no bias estimate
@@ -250,6 +267,30 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::finish_stan
     }
 }
 
+template <typename S, CovariancePredict Pol> Vec3<S> Navigator<S, Pol>::gyro_bias_estimate() {
+    AlignmentReport<S>& r = align_report_;
+    r = AlignmentReport<S>{};
+    r.samples = align_n_;
+    r.blocks = align_blocks_;
+    r.gyro_mean = align_w_sum_ / S(align_n_);
+    r.gyro_bias = r.gyro_mean;
+    const S prior = S(cfg_.gyro_bias_prior_rad_s);
+    if (align_blocks_ < 2u || !(prior > S(0))) return r.gyro_bias;
+    const S k = S(align_blocks_);
+    const S p2 = prior * prior;
+    for (int i = 0; i < 3; ++i) {
+        const S mb = align_bm_sum_(i) / k;
+        // Sample variance of the block means (k - 1), over k: the variance of their mean.
+        const S var_b = (align_bm_sq_(i) / k - mb * mb) * k / (k - S(1));
+        const S se2 = var_b > S(0) ? var_b / k : S(0);
+        using std::sqrt;
+        r.gyro_mean_se(i) = sqrt(se2);
+        r.gyro_bias(i) = r.gyro_mean(i) * (p2 / (p2 + se2));
+        if (se2 > p2) r.not_still = true;
+    }
+    return r.gyro_bias;
+}
+
 template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::start_navigation() {
     const Vec3<S> f = align_f_sum_ / S(align_n_);
     using detmath::atan2;
@@ -258,7 +299,7 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::start_navig
     const S pitch = atan2(f.x(), sqrt(f.y() * f.y() + f.z() * f.z()));
     x_ = NominalState<S>{};
     x_.C = dcm_from_euler(roll, pitch, S(cfg_.initial_yaw_rad));
-    x_.bg = align_w_sum_ / S(align_n_);
+    x_.bg = gyro_bias_estimate();
     ekf_.init(cfg_);
     ekf_.start_step(x_.C);
     last_stance_pos_ = x_.p;

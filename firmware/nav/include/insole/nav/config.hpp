@@ -96,6 +96,16 @@ struct NavConfig {
     double init_accel_bias_m_s2 = 0.05;
     // Coarse alignment: the first `align_s` seconds that pass the stance test.
     double align_s = 0.5;
+    // The alignment's gyro bias. The still run's mean gyro m is the bias only if the foot was
+    // really still: a fidgeting start passes the stance test too (README "Coarse alignment"),
+    // and then m is the foot's slow rotation, whose z part no ZUPT ever corrects. So the run is
+    // cut into blocks of `align_block_s`; the scatter of their means gives m's standard error
+    // se (per axis), and the bias is the MAP estimate under a zero-mean prior of std
+    // `gyro_bias_prior_rad_s`: m p^2 / (p^2 + se^2). A still start (se << p) keeps m; with
+    // fewer than 2 blocks, or p <= 0, m is used as it is. 0.5 deg/s is the per-IMU turn-on bias
+    // of the board file (sim/boards/insole_v1.json), not fitted to a recording.
+    double gyro_bias_prior_rad_s = 0.5 * 3.14159265358979323846 / 180.0;
+    double align_block_s = 0.1;
     double align_max_s = 30.0;             // give up waiting for stillness and start anyway
     double initial_yaw_rad = 0.0;
     double step_min_swing_s = 0.15;        // a stance after a shorter swing is not a new step

@@ -26,6 +26,7 @@ public:
     const NominalState<S>& state() const { return x_; }
     const ErrorStateEkf<S, Policy>& filter() const { return ekf_; }
     const NavConfig& config() const { return cfg_; }
+    const AlignmentReport<S>& alignment() const { return align_report_; }
     // Magnetometer calibration applied to every stance's mean field (identity by default).
     void set_mag_calibration(const MagCalibration<S>& c) { mag_cal_ = c; }
     const MagCalibration<S>& mag_calibration() const { return mag_cal_; }
@@ -33,6 +34,8 @@ public:
 private:
     void align_step(const ImuSample<S>& in, NavOutput<S>& out);
     void start_navigation();
+    // The alignment's gyro bias (NavConfig::gyro_bias_prior_rad_s); fills align_report_.
+    Vec3<S> gyro_bias_estimate();
     void fill_output(const ImuSample<S>& in, NavOutput<S>& out);
     void finish_stance(NavOutput<S>& out);
     // Once per run at most (MagConfig::initial_heading_from_mag); in src/navigator_heading.cpp.
@@ -61,6 +64,15 @@ private:
     Vec3<S> align_w_sum_ = Vec3<S>::Zero();
     std::uint32_t align_n_ = 0;
     std::uint32_t align_need_ = 1;
+    // The run's align_block_s blocks: the current one's gyro sum, and the sums of the complete
+    // blocks' means and squared means (per axis), for the mean's standard error.
+    Vec3<S> align_blk_sum_ = Vec3<S>::Zero();
+    Vec3<S> align_bm_sum_ = Vec3<S>::Zero();
+    Vec3<S> align_bm_sq_ = Vec3<S>::Zero();
+    std::uint32_t align_blk_n_ = 0;
+    std::uint32_t align_blk_need_ = 1;
+    std::uint32_t align_blocks_ = 0;
+    AlignmentReport<S> align_report_{};
     // Step bookkeeping.
     bool prev_stance_ = false;
     std::uint32_t swing_run_ = 0;

@@ -73,6 +73,18 @@ struct HealthCounters {
     std::uint32_t heading_initialised = 0;      // 1 once the start heading was set from the magnetometer
 };
 
+// What the coarse alignment started the filter from (NavConfig::gyro_bias_prior_rad_s).
+template <typename S> struct AlignmentReport {
+    std::uint32_t samples = 0;                // still samples levelled on (0: not aligned yet)
+    std::uint32_t blocks = 0;                 // complete align_block_s blocks among them
+    Vec3<S> gyro_mean = Vec3<S>::Zero();      // rad/s, mean gyro over the samples
+    Vec3<S> gyro_mean_se = Vec3<S>::Zero();   // its standard error from the block means (0: < 2 blocks)
+    Vec3<S> gyro_bias = Vec3<S>::Zero();      // the gyro bias the filter started from
+    // Some axis' standard error exceeds the prior, so its bias was shrunk by more than half:
+    // the start was not still, and the heading may drift by up to about gyro_mean - gyro_bias.
+    bool not_still = false;
+};
+
 enum class NavMode : std::uint8_t {
     Aligning = 0,   // waiting for the first stationary interval
     Navigating = 1,
