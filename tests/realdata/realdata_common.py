@@ -52,6 +52,26 @@ def run(cmd):
     return p
 
 
+def config_args(aid=False):
+    """--config for the replays: INSOLE_CONFIG (every replay, pure ZUPT included) to try other
+    parameter values without editing the defaults, or INSOLE_MAG_CONFIG (the heading-aid replays
+    only, and `insole config --dump` for their sigmas)."""
+    c, m = os.environ.get('INSOLE_CONFIG'), os.environ.get('INSOLE_MAG_CONFIG')
+    if c and m:
+        print('realdata: set INSOLE_CONFIG or INSOLE_MAG_CONFIG, not both (insole replay takes one --config)')
+        sys.exit(2)
+    f = c or (m if aid else None)
+    return ['--config', f] if f else []
+
+
+last_replay_stderr = ''  # the summary lines of import_and_replay's last replay
+
+
+def start_not_still(stderr):
+    """True when the replay warned that the start was not still (Navigator::gyro_bias_estimate)."""
+    return 'warning: the start was not still' in stderr
+
+
 def import_and_replay(dataset, src, wd):
     """Import src with the dataset's descriptor, replay it; return (rec, traj, truth, info)."""
     stem = os.path.splitext(os.path.basename(src))[0]
@@ -62,8 +82,9 @@ def import_and_replay(dataset, src, wd):
     run([os.path.join(REPO, 'tools', 'import'), '--dataset', dataset, src, '-o', rec, '-q'])
     traj = os.path.join(wd, stem + '.traj.csv')
     b = insole_bin()
-    cmd = ([sys.executable, b] if b.endswith('.py') else [b]) + ['replay', rec, '--csv', traj]
-    run(cmd)
+    cmd = ([sys.executable, b] if b.endswith('.py') else [b]) + ['replay', rec, '--csv', traj] + config_args()
+    global last_replay_stderr
+    last_replay_stderr = run(cmd).stderr
     score.read_traj(traj)  # header and NaN check
     return rec, traj, truth if os.path.exists(truth) else None
 
@@ -90,8 +111,7 @@ def replay_method(rec, wd, method, calib=None, tag=None):
                                                                 '--detector-csv', det]
     if calib:
         cmd += ['--calib', calib]
-    if os.environ.get('INSOLE_MAG_CONFIG'):  # try other detector figures without editing the defaults
-        cmd += ['--config', os.environ['INSOLE_MAG_CONFIG']]
+    cmd += config_args(aid=True)
     p = run(cmd)
     score.read_traj(traj)
     aid = [ln for ln in p.stderr.splitlines() if 'heading aid' in ln]
@@ -140,11 +160,9 @@ def mag_axis_check(det_csv):
 @functools.lru_cache(maxsize=None)
 def detector_sigmas():
     """(sigma_m uT, sigma_I rad) of the proposed GLRT the replays run with: `insole config --dump`,
-    with INSOLE_MAG_CONFIG overlaid as the replays do."""
+    with INSOLE_CONFIG or INSOLE_MAG_CONFIG overlaid as the replays do."""
     b = insole_bin()
-    cmd = ([sys.executable, b] if b.endswith('.py') else [b]) + ['config', '--dump']
-    if os.environ.get('INSOLE_MAG_CONFIG'):
-        cmd += ['--config', os.environ['INSOLE_MAG_CONFIG']]
+    cmd = ([sys.executable, b] if b.endswith('.py') else [b]) + ['config', '--dump'] + config_args(aid=True)
     mag = json.loads(run(cmd).stdout)['mag']
     return mag['sigma_mag_ut'], mag['sigma_incl_rad']
 
