@@ -10,6 +10,8 @@ add_executable(test_sim_tools
   ${_unit}/test_recording_synth.cpp
   ${_unit}/test_cli_config.cpp
   ${_unit}/test_cli.cpp
+  ${_unit}/test_nav_report.cpp
+  ${PROJECT_SOURCE_DIR}/sim/app/nav_report.cpp
 )
 target_include_directories(test_sim_tools PRIVATE ${CMAKE_CURRENT_LIST_DIR}/testing)
 target_link_libraries(test_sim_tools PRIVATE insole_recording insole_synth insole_config_json Eigen3::Eigen

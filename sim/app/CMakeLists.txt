@@ -22,6 +22,7 @@ add_executable(insole
   cmd_calibrate.cpp
   cmd_roc.cpp
   cmd_imu_calib.cpp
+  nav_report.cpp
 )
 include(${CMAKE_CURRENT_SOURCE_DIR}/lcm_tests.cmake)  # LCM/CAN harness: sources, liblcm, tests
 include(${CMAKE_CURRENT_SOURCE_DIR}/serial.cmake)     # serial link: record, live --serial, tests

@@ -5,6 +5,7 @@
 #include "commands.hpp"
 #include "config_json.hpp"
 #include "lcm_publisher.hpp"
+#include "nav_report.hpp"
 #include "nav_sample.hpp"
 #include "replay_driver.hpp"
 #include "serial_host.hpp"
@@ -148,6 +149,10 @@ private:
         }
         ++samples_;
         if (!navigator_->process(s, last_)) return;
+        if (!aligned_ && last_.mode == nav::NavMode::Navigating) {  // said once, when it happens
+            aligned_ = true;
+            std::fputs(alignment_text("insole live", navigator_->alignment(), navigator_->config()).c_str(), stderr);
+        }
         ++outputs_;
         pub_.on_output(last_, navigator_->health());
     }
@@ -160,6 +165,7 @@ private:
     bool have_info_ = false;
     std::unique_ptr<nav::Navigator<double>> navigator_;
     nav::NavOutput<double> last_{};
+    bool aligned_ = false;
     std::uint64_t imu_msgs_ = 0, raw_msgs_ = 0, info_msgs_ = 0, malformed_ = 0, raw_unfused_ = 0, samples_ = 0,
                   outputs_ = 0;
 };

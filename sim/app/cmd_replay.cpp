@@ -1,6 +1,7 @@
 #include "cli.hpp"
 #include "commands.hpp"
 #include "config_json.hpp"
+#include "nav_report.hpp"
 #include "nav_sample.hpp"
 #include "replay_driver.hpp"
 
@@ -363,31 +364,6 @@ void print_summary(const std::string& path, const recording::ReadReport& rep, co
                  rep.damage.empty() ? "" : " (recording damaged)", fusion_text(res).c_str());
 }
 
-std::string deg3(const Eigen::Vector3d& v, bool sign = true) {
-    char b[96];
-    const double k = 180.0 / 3.14159265358979323846;
-    std::snprintf(b, sizeof b, sign ? "[%+.3f %+.3f %+.3f]" : "[%.3f %.3f %.3f]", v.x() * k, v.y() * k, v.z() * k);
-    return b;
-}
-
-// The coarse alignment's gyro bias, and a warning when the start was not still
-// (NavConfig::gyro_bias_prior_rad_s).
-void print_alignment(const nav::AlignmentReport<double>& a, const nav::NavConfig& cfg) {
-    if (a.samples == 0) {
-        std::fprintf(stderr, "insole replay: alignment: never reached (no still run)\n");
-        return;
-    }
-    std::fprintf(stderr, "insole replay: alignment: %u still samples (%u blocks of %.2f s); gyro mean %s +- %s deg/s "
-                 "(standard error from the block means), bias used %s deg/s\n", a.samples, a.blocks, cfg.align_block_s,
-                 deg3(a.gyro_mean).c_str(), deg3(a.gyro_mean_se, false).c_str(), deg3(a.gyro_bias).c_str());
-    if (a.not_still)
-        std::fprintf(stderr, "insole replay: warning: the start was not still: the mean gyro scatters by more than the "
-                     "%.2f deg/s bias prior, so the bias was shrunk towards 0. The heading may drift by up to |mean - bias| = "
-                     "%.2f deg/s; stand still for a second before walking\n",
-                     cfg.gyro_bias_prior_rad_s * 180.0 / 3.14159265358979323846,
-                     (a.gyro_mean - a.gyro_bias).norm() * 180.0 / 3.14159265358979323846);
-}
-
 }  // namespace
 
 int run_replay(const Args& argv) {
@@ -447,7 +423,7 @@ int run_replay(const Args& argv) {
     extras.finish("insole replay");
     print_warnings(reader.report());
     print_summary(path, reader.report(), res);
-    print_alignment(res.alignment, cfg);
+    std::fputs(alignment_text("insole replay", res.alignment, cfg).c_str(), stderr);
     if (res.raw_frames) std::fprintf(stderr, "insole replay: array fusion: %s\n", res.fusion.summary().c_str());
     if (const auto f = args.value("--fusion-json")) {
         std::FILE* out = std::fopen(f->c_str(), "w");

@@ -279,6 +279,9 @@ def test_lcm_logplayer_into_insole_live_matches_offline_replay(netns, walk):
         print(err)
         assert live.returncode == 0, err
         assert '0 malformed' in err
+        # The navigator's alignment, said once when navigation starts; the synthetic walk starts still.
+        assert err.count('insole live: alignment: ') == 1, err
+        assert 'not still' not in err, err
         with open(out) as f:
             return json.load(f), err
 

@@ -1,0 +1,41 @@
+#include "nav_report.hpp"
+
+#include <cstdio>
+
+namespace insole::app {
+
+namespace {
+constexpr double kDeg = 180.0 / 3.14159265358979323846;
+
+std::string deg3(const Eigen::Vector3d& v, bool sign) {
+    char b[96];
+    std::snprintf(b, sizeof b, sign ? "[%+.3f %+.3f %+.3f]" : "[%.3f %.3f %.3f]", v.x() * kDeg, v.y() * kDeg,
+                  v.z() * kDeg);
+    return b;
+}
+}  // namespace
+
+std::string alignment_text(const char* tool, const nav::AlignmentReport<double>& a, const nav::NavConfig& cfg) {
+    char b[512];
+    if (a.samples == 0) {
+        std::snprintf(b, sizeof b, "%s: alignment: never reached (no still run)\n", tool);
+        return b;
+    }
+    std::snprintf(b, sizeof b,
+                  "%s: alignment: %u still samples (%u blocks of %.2f s); gyro mean %s +- %s deg/s (standard error "
+                  "from the block means), bias used %s deg/s\n",
+                  tool, a.samples, a.blocks, cfg.align_block_s, deg3(a.gyro_mean, true).c_str(),
+                  deg3(a.gyro_mean_se, false).c_str(), deg3(a.gyro_bias, true).c_str());
+    std::string text = b;
+    if (a.not_still) {
+        std::snprintf(b, sizeof b,
+                      "%s: warning: the start was not still: the mean gyro scatters by more than the %.2f deg/s bias "
+                      "prior, so the bias was shrunk towards 0. The heading may drift by up to |mean - bias| = "
+                      "%.2f deg/s; stand still for a second before walking\n",
+                      tool, cfg.gyro_bias_prior_rad_s * kDeg, (a.gyro_mean - a.gyro_bias).norm() * kDeg);
+        text += b;
+    }
+    return text;
+}
+
+}  // namespace insole::app

@@ -1,0 +1,17 @@
+// The navigator's one-off reports as the host tools print them (`insole replay` at the end,
+// `insole live` when navigation starts).
+#pragma once
+
+#include "insole/nav/config.hpp"
+#include "insole/nav/types.hpp"
+
+#include <string>
+
+namespace insole::app {
+
+// The coarse alignment (Navigator::alignment()): one line with the still samples, the mean gyro,
+// its standard error and the bias used (deg/s), and a second line, a warning, when the start was
+// not still (NavConfig::gyro_bias_prior_rad_s). Each line starts with "TOOL: " and ends in '\n'.
+std::string alignment_text(const char* tool, const nav::AlignmentReport<double>& a, const nav::NavConfig& cfg);
+
+}  // namespace insole::app

@@ -1,0 +1,45 @@
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "nav_report.hpp"
+
+using namespace insole;
+
+namespace {
+int lines(const std::string& s) {
+    int n = 0;
+    for (char c : s) n += c == '\n' ? 1 : 0;
+    return n;
+}
+}  // namespace
+
+// The alignment report as insole replay / insole live print it: the figures in deg/s, and the
+// warning only when the navigator flagged the start (Navigator.AlignmentShrinks... tests the flag).
+TEST(NavReport, AlignmentLineAndTheNotStillWarning) {
+    const double d = 3.14159265358979323846 / 180.0;
+    nav::NavConfig cfg;
+    nav::AlignmentReport<double> a;
+    EXPECT_EQ(app::alignment_text("insole live", a, cfg), "insole live: alignment: never reached (no still run)\n");
+
+    a.samples = 100;
+    a.blocks = 5;
+    a.gyro_mean = Eigen::Vector3d(-3.484, 0.753, 1.207) * d;
+    a.gyro_mean_se = Eigen::Vector3d(0.805, 0.716, 0.584) * d;
+    a.gyro_bias = Eigen::Vector3d(-0.970, 0.247, 0.511) * d;
+    const std::string still = app::alignment_text("insole replay", a, cfg);
+    EXPECT_EQ(lines(still), 1);
+    EXPECT_NE(still.find("insole replay: alignment: 100 still samples (5 blocks of 0.10 s); gyro mean "
+                         "[-3.484 +0.753 +1.207] +- [0.805 0.716 0.584] deg/s"), std::string::npos) << still;
+    EXPECT_NE(still.find("bias used [-0.970 +0.247 +0.511] deg/s\n"), std::string::npos) << still;
+    EXPECT_EQ(still.find("warning"), std::string::npos);
+
+    a.not_still = true;
+    const std::string warned = app::alignment_text("insole replay", a, cfg);
+    EXPECT_EQ(lines(warned), 2);
+    EXPECT_EQ(warned.substr(0, still.size()), still);
+    // |mean - bias| = |(-2.514, 0.506, 0.696)| = 2.66 deg/s; the prior is the config's 0.50.
+    EXPECT_NE(warned.find("insole replay: warning: the start was not still: the mean gyro scatters by more than the "
+                          "0.50 deg/s bias prior"), std::string::npos) << warned;
+    EXPECT_NE(warned.find("|mean - bias| = 2.66 deg/s"), std::string::npos) << warned;
+}
