@@ -290,13 +290,7 @@ ReplayResult run(recording::RecordingReader& reader, const std::string& path, co
         res.final_pos_m = row.pos_m;
     }
     res.health = navigator->health();
-    const nav::AlignmentReport<S>& a = navigator->alignment();
-    res.alignment.samples = a.samples;
-    res.alignment.blocks = a.blocks;
-    res.alignment.gyro_mean = a.gyro_mean.template cast<double>();
-    res.alignment.gyro_mean_se = a.gyro_mean_se.template cast<double>();
-    res.alignment.gyro_bias = a.gyro_bias.template cast<double>();
-    res.alignment.not_still = a.not_still;
+    res.alignment = navigator->alignment().template cast<double>();
     if (raw.fusion()) res.fusion.set_counters(raw.fusion()->counters());
     return res;
 }

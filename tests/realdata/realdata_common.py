@@ -73,7 +73,8 @@ def start_not_still(stderr):
 
 
 def import_and_replay(dataset, src, wd):
-    """Import src with the dataset's descriptor, replay it; return (rec, traj, truth, info)."""
+    """Import src with the dataset's descriptor, replay it; return (rec, traj, truth or None).
+    The replay's summary lines are left in last_replay_stderr."""
     stem = os.path.splitext(os.path.basename(src))[0]
     rec = os.path.join(wd, stem + '.lcmlog')
     truth = rec + '.truth.csv'

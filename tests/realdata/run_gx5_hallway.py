@@ -25,6 +25,7 @@ rows, failed = [], False
 starts = {}
 for f in sorted(glob.glob(os.path.join(d, 'own', '*.csv')) + glob.glob(os.path.join(d, 'own_obsolete', '*.csv'))):
     name = os.path.basename(f)
+    trial = name.replace('SensorConnectData_', '').replace('.csv', '')
     try:
         rec, traj, truth = import_and_replay('gx5_hallway', f, wd)
     except Exception as e:  # noqa: BLE001 - report and go on with the other trials
@@ -32,7 +33,7 @@ for f in sorted(glob.glob(os.path.join(d, 'own', '*.csv')) + glob.glob(os.path.j
         failed = True
         continue
     start = 'not still' if realdata_common.start_not_still(realdata_common.last_replay_stderr) else 'still'
-    starts[name.replace('SensorConnectData_', '').replace('.csv', '')] = start
+    starts[trial] = start
     if truth is None:
         r = score.score_loop(traj)
         rows.append({'trial': name, 'start': start, 'gcps': 0, 'note': 'no valid GCPs; stance phases %d' % r['strides']})
@@ -42,7 +43,7 @@ for f in sorted(glob.glob(os.path.join(d, 'own', '*.csv')) + glob.glob(os.path.j
         try:
             m = mag_compare(rec, wd, traj, lambda t, g=truth: score.score_gx5(t, g)['rmse_m'],
                             ('proposed', 'qsf', 'iqsf') if '--mag-all' in sys.argv[1:] else ('proposed',))
-            m['trial'] = name.replace('SensorConnectData_', '').replace('.csv', '')
+            m['trial'] = trial
             mag_rows.append(m)
         except Exception as e:  # noqa: BLE001
             print('FAIL %s (magnetic aids): %s' % (name, e))

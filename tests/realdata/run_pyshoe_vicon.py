@@ -23,7 +23,8 @@ table(rows, ['trial', 'ARMSE_m', 'best_error_m', 'ratio', 'stance_agree'])
 ma, mb, ag = float(np.median(armse)), float(np.median(best)), agree / total
 ok1, ok2 = ma <= 1.5 * mb, ag >= 0.90
 check = sys.argv[1] if len(sys.argv) > 1 else 'all'  # armse | stance | all
-print('median ARMSE %.3f m vs 1.5 x median best_error %.3f m: %s' % (ma, 1.5 * mb, 'PASS' if ok1 else 'FAIL'))
+print('median ARMSE %.3f m vs 1.5 x median best_error %.3f m: %s (mean %.3f m, not bounded)' % (
+    ma, 1.5 * mb, 'PASS' if ok1 else 'FAIL', float(np.mean(armse))))
 print('SHOE stance agreement with zv_vicon_opt (pooled, %d samples) %.1f%% >= 90%%: %s' % (
     total, 100 * ag, 'PASS' if ok2 else 'FAIL'))
 sys.exit(0 if {'armse': ok1, 'stance': ok2, 'all': ok1 and ok2}[check] else 1)

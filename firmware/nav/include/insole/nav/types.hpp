@@ -83,6 +83,17 @@ template <typename S> struct AlignmentReport {
     // Some axis' standard error exceeds the prior, so its bias was shrunk by more than half:
     // the start was not still, and the heading may drift by up to about gyro_mean - gyro_bias.
     bool not_still = false;
+
+    template <typename T> AlignmentReport<T> cast() const {
+        AlignmentReport<T> r;
+        r.samples = samples;
+        r.blocks = blocks;
+        r.gyro_mean = gyro_mean.template cast<T>();
+        r.gyro_mean_se = gyro_mean_se.template cast<T>();
+        r.gyro_bias = gyro_bias.template cast<T>();
+        r.not_still = not_still;
+        return r;
+    }
 };
 
 enum class NavMode : std::uint8_t {
