@@ -15,30 +15,48 @@ MatN<double> random_spd(int seed) {
     const MatN<double> L = MatN<double>::Random() * 0.1;
     return L * L.transpose() + 1e-3 * MatN<double>::Identity();
 }
+
+// A direct measurement z = dx[block] + n, n ~ N(0, sigma^2 I), applied the textbook way: gain
+// K = P H^T S^-1 and the Joseph form (I - KH) P (I - KH)^T + K R K^T.
+struct TextbookUpdate {
+    MatN<double> P;
+    VecN<double> dx;
+};
+TextbookUpdate textbook_update(const MatN<double>& P0, StateBlock block, const Vec3<double>& z, double sigma) {
+    Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
+    H.block<3, 3>(0, block.idx).setIdentity();
+    const Mat3<double> R = Mat3<double>::Identity() * sigma * sigma;
+    const Eigen::Matrix<double, 15, 3> K = P0 * H.transpose() * (H * P0 * H.transpose() + R).inverse();
+    const MatN<double> IKH = MatN<double>::Identity() - K * H;
+    return {IKH * P0 * IKH.transpose() + K * R * K.transpose(), K * z};
+}
 }  // namespace
 
 TEST(Ekf, ZuptEqualsTextbookJosephForm) {
     ErrorStateEkf<double> ekf;
     ekf.init(NavConfig{});
     ekf.P_mutable() = random_spd(1);
-    const MatN<double> P0 = ekf.P();
     const Vec3<double> v(0.02, -0.01, 0.005);
-    const double sigma = 0.01;
-
-    Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
-    H.block<3, 3>(0, State::vel.idx).setIdentity();
-    const Mat3<double> R = Mat3<double>::Identity() * sigma * sigma;
-    const Mat3<double> Sm = H * P0 * H.transpose() + R;
-    const Eigen::Matrix<double, 15, 3> K = P0 * H.transpose() * Sm.inverse();
-    const MatN<double> IKH = MatN<double>::Identity() - K * H;
-    const MatN<double> Pref = IKH * P0 * IKH.transpose() + K * R * K.transpose();
-    const VecN<double> dxref = K * (-v);
-
+    const TextbookUpdate ref = textbook_update(ekf.P(), State::vel, -v, 0.01);  // measures 0 - v_est
     VecN<double> dx;
-    ASSERT_EQ(ekf.zupt(v, sigma, dx), UpdateStatus::Applied);
-    EXPECT_LT((ekf.P() - Pref).cwiseAbs().maxCoeff(), 1e-12);
-    EXPECT_LT((dx - dxref).cwiseAbs().maxCoeff(), 1e-12);
+    ASSERT_EQ(ekf.zupt(v, 0.01, dx), UpdateStatus::Applied);
+    EXPECT_LT((ekf.P() - ref.P).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((dx - ref.dx).cwiseAbs().maxCoeff(), 1e-12);
     EXPECT_LT((ekf.P() - ekf.P().transpose()).cwiseAbs().maxCoeff(), 1e-18);
+}
+
+// The zero angular-rate update is the same downdate on the gyro-bias rows: z = w_m - b_est.
+TEST(Ekf, ZaruEqualsTextbookJosephForm) {
+    ErrorStateEkf<double> ekf;
+    ekf.init(NavConfig{});
+    ekf.P_mutable() = random_spd(2);
+    const Vec3<double> w(0.002, -0.001, 0.004);
+    const TextbookUpdate ref = textbook_update(ekf.P(), State::bg, w, 0.02);
+    VecN<double> dx;
+    ASSERT_EQ(ekf.zaru(w, 0.02, dx), UpdateStatus::Applied);
+    EXPECT_LT((ekf.P() - ref.P).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((dx - ref.dx).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_GT(dx.segment<3>(State::bg.idx).norm(), 1e-4);  // it moved the bias
 }
 
 TEST(Ekf, UpdateThatWouldMakeAVarianceNegativeIsRejected) {

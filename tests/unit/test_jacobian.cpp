@@ -97,3 +97,37 @@ TEST(Jacobian, StructuredPredictEqualsDense) {
     }
     EXPECT_LT((a.P() - b.P()).cwiseAbs().maxCoeff(), 1e-12 * b.P().cwiseAbs().maxCoeff());
 }
+
+// The measurement rows of the two stance updates against finite differences of what they
+// measure through inject(): the ZUPT measures the velocity, h(x) = v; the ZARU the gyro bias,
+// h(x) = bg (a still foot's gyro reads it). The filter's own H is read back from the update:
+// with P = I and R = r I, a selection H gives dx = H^T z / (1 + r), so (1 + r) dx for z = e_k is
+// row k of H. A wrong block, sign or scale fails.
+TEST(Jacobian, ZuptAndZaruRowsMatchFiniteDifferences) {
+    const Case c = swing_case();
+    const double sigma = 0.1, r = sigma * sigma, h = 1e-6;
+    enum class Kind { Zupt, Zaru };
+    for (const Kind kind : {Kind::Zupt, Kind::Zaru}) {
+        Eigen::Matrix<double, 3, 15> H_filter, H_num;
+        for (int k = 0; k < 3; ++k) {
+            ErrorStateEkf<double> ekf;
+            ekf.init(NavConfig{});
+            ekf.P_mutable() = MatN<double>::Identity();
+            VecN<double> dx = VecN<double>::Zero();
+            const Vec3<double> z = Vec3<double>::Unit(k);
+            // zupt() takes the velocity estimate and measures 0 - v_est: z = e_k is v_est = -e_k.
+            const UpdateStatus st = kind == Kind::Zupt ? ekf.zupt(-z, sigma, dx) : ekf.zaru(z, sigma, dx);
+            ASSERT_EQ(st, UpdateStatus::Applied);
+            H_filter.row(k) = (1.0 + r) * dx.transpose();
+        }
+        for (int j = 0; j < State::size; ++j) {
+            VecN<double> e = VecN<double>::Zero();
+            e(j) = h;
+            const NominalState<double> xp = perturb(c.x, e), xm = perturb(c.x, -e);
+            H_num.col(j) = kind == Kind::Zupt ? Vec3<double>((xp.v - xm.v) / (2 * h))
+                                              : Vec3<double>((xp.bg - xm.bg) / (2 * h));
+        }
+        EXPECT_LT((H_filter - H_num).cwiseAbs().maxCoeff(), 1e-8) << (kind == Kind::Zupt ? "zupt" : "zaru");
+        EXPECT_NEAR(H_num.cwiseAbs().sum(), 3.0, 1e-8);  // three unit entries: a non-trivial H
+    }
+}

@@ -238,26 +238,14 @@ public:
     // a symmetric rank-3 downdate of P that needs only HP = P's velocity rows: no gain matrix,
     // no 15x15x15 product, exactly symmetric (upper triangle computed and mirrored).
     UpdateStatus zupt(const Vec3<S>& v_est, S sigma_v, VecN<S>& dx) {
-        if (outside_write_) symmetrize();
-        const int v = State::vel.idx;
-        Mat3<S> Sm = P_.template block<3, 3>(v, v);
-        Sm.diagonal().array() += sigma_v * sigma_v;
-        Cholesky3 L;
-        if (!L.factor(Sm)) {
-            ++counters_.rejected_singular;
-            return UpdateStatus::RejectedSingular;
-        }
-        Eigen::Matrix<S, 3, State::size> W;
-        for (int j = 0; j < State::size; ++j) {
-            const Vec3<S> w = L.forward(Vec3<S>(P_(v, j), P_(v + 1, j), P_(v + 2, j)));
-            W.col(j) = w;
-        }
-        const Vec3<S> Lz = L.forward(Vec3<S>(-v_est));
-        Eigen::Matrix<S, 3, StepState::size> LX;
-        for (int j = 0; j < StepState::size; ++j) {
-            LX.col(j) = L.forward(Vec3<S>(X_(v, j), X_(v + 1, j), X_(v + 2, j)));
-        }
-        return commit(W, Lz, LX, dx);
+        return update_block3(State::vel, Vec3<S>(-v_est), sigma_v, dx);
+    }
+
+    // Zero angular-rate update: a still foot's gyro reads its bias, w_m = b + n, so with the
+    // estimate b_est, z = w_m - b_est = db and H = [0 0 0 I 0]: the same downdate as the ZUPT,
+    // on the gyro-bias rows.
+    UpdateStatus zaru(const Vec3<S>& w_corrected, S sigma_w, VecN<S>& dx) {
+        return update_block3(State::bg, w_corrected, sigma_w, dx);
     }
 
     // Scalar update with a general measurement row h (heading aid, magnetic issue): the same
@@ -363,6 +351,30 @@ private:
         }
         const S g0 = M(g, c), g1 = M(g + 1, c), g2 = M(g + 2, c);
         for (int k = 0; k < 3; ++k) M(e + k, c) += B(k, 0) * g0 + B(k, 1) * g1 + B(k, 2) * g2;
+    }
+
+    // Direct measurement z = dx[b] + n of one 3-dof block, n ~ N(0, sigma^2 I): S = P_bb +
+    // sigma^2 I = L L^T, W = L^-1 (P's rows of the block), committed as a rank-3 downdate.
+    UpdateStatus update_block3(StateBlock b, const Vec3<S>& z, S sigma, VecN<S>& dx) {
+        if (outside_write_) symmetrize();
+        const int r = b.idx;
+        Mat3<S> Sm = P_.template block<3, 3>(r, r);
+        Sm.diagonal().array() += sigma * sigma;
+        Cholesky3 L;
+        if (!L.factor(Sm)) {
+            ++counters_.rejected_singular;
+            return UpdateStatus::RejectedSingular;
+        }
+        Eigen::Matrix<S, 3, State::size> W;
+        for (int j = 0; j < State::size; ++j) {
+            W.col(j) = L.forward(Vec3<S>(P_(r, j), P_(r + 1, j), P_(r + 2, j)));
+        }
+        const Vec3<S> Lz = L.forward(z);
+        Eigen::Matrix<S, 3, StepState::size> LX;
+        for (int j = 0; j < StepState::size; ++j) {
+            LX.col(j) = L.forward(Vec3<S>(X_(r, j), X_(r + 1, j), X_(r + 2, j)));
+        }
+        return commit(W, Lz, LX, dx);
     }
 
     void set_block_variance(StateBlock b, S var) {
