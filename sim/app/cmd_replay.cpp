@@ -169,6 +169,7 @@ struct ReplayResult {
     std::uint64_t stance_rows = 0;
     nav::HealthCounters health{};
     nav::AlignmentReport<double> alignment{};
+    Eigen::Vector3d final_gyro_bias = Eigen::Vector3d::Zero();
     std::uint32_t steps = 0;
     double distance_m = 0.0;
     std::array<double, 3> final_pos_m{};
@@ -291,6 +292,7 @@ ReplayResult run(recording::RecordingReader& reader, const std::string& path, co
     }
     res.health = navigator->health();
     res.alignment = navigator->alignment().template cast<double>();
+    res.final_gyro_bias = navigator->state().bg.template cast<double>();
     if (raw.fusion()) res.fusion.set_counters(raw.fusion()->counters());
     return res;
 }
@@ -418,6 +420,7 @@ int run_replay(const Args& argv) {
     print_warnings(reader.report());
     print_summary(path, reader.report(), res);
     std::fputs(alignment_text("insole replay", res.alignment, cfg).c_str(), stderr);
+    std::fputs(gyro_bias_text("insole replay", res.alignment, res.final_gyro_bias, res.health, cfg).c_str(), stderr);
     if (res.raw_frames) std::fprintf(stderr, "insole replay: array fusion: %s\n", res.fusion.summary().c_str());
     if (const auto f = args.value("--fusion-json")) {
         std::FILE* out = std::fopen(f->c_str(), "w");

@@ -22,7 +22,7 @@ static_assert(sizeof(nav::ShoeConfig) == 9 * sizeof(double) + sizeof(double) /* 
 static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two bools, padded */ + 15 * sizeof(double) +
                                             sizeof(double) /* gradient_term, padded */,
               "MagConfig changed: update visit()");
-static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 16 * sizeof(double) +
+static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 19 * sizeof(double) +
                                             sizeof(double) /* uint32, padded */ + sizeof(nav::MagConfig),
               "NavConfig changed: update visit()");
 
@@ -76,6 +76,9 @@ template <typename V> void visit(nav::NavConfig& c, V& v) {
     v.object("shoe", c.shoe);
     v.field("zupt_sigma_m_s", c.zupt_sigma_m_s);
     v.field("zupt_sigma_gain", c.zupt_sigma_gain);
+    v.field("zaru_sigma_1s_rad_s", c.zaru_sigma_1s_rad_s);
+    v.field("zaru_gate_rad_s", c.zaru_gate_rad_s);
+    v.field("zaru_block_s", c.zaru_block_s);
     v.field("init_att_rp_rad", c.init_att_rp_rad);
     v.field("init_att_yaw_rad", c.init_att_yaw_rad);
     v.field("init_pos_m", c.init_pos_m);

@@ -38,4 +38,23 @@ std::string alignment_text(const char* tool, const nav::AlignmentReport<double>&
     return text;
 }
 
+std::string gyro_bias_text(const char* tool, const nav::AlignmentReport<double>& a, const Eigen::Vector3d& end_bias,
+                           const nav::HealthCounters& h, const nav::NavConfig& cfg) {
+    if (a.samples == 0) return {};
+    char b[512];
+    if (cfg.zaru_sigma_1s_rad_s > 0.0) {
+        std::snprintf(b, sizeof b,
+                      "%s: gyro bias: %s deg/s at the end (from %s); %u angular-rate updates, %u stance samples "
+                      "rotating faster than the %.2f deg/s gate left out\n",
+                      tool, deg3(end_bias, true).c_str(), deg3(a.gyro_bias, true).c_str(), h.zaru_updates, h.zaru_gated,
+                      cfg.zaru_gate_rad_s * kDeg);
+    } else {
+        std::snprintf(b, sizeof b,
+                      "%s: gyro bias: %s deg/s at the end (from %s); angular-rate update off, its z part is the "
+                      "alignment's\n",
+                      tool, deg3(end_bias, true).c_str(), deg3(a.gyro_bias, true).c_str());
+    }
+    return b;
+}
+
 }  // namespace insole::app

@@ -14,4 +14,10 @@ namespace insole::app {
 // not still (NavConfig::gyro_bias_prior_rad_s). Each line starts with "TOOL: " and ends in '\n'.
 std::string alignment_text(const char* tool, const nav::AlignmentReport<double>& a, const nav::NavConfig& cfg);
 
+// The gyro bias at the end of a run against the alignment's, with what the zero angular-rate
+// update (NavConfig::zaru_sigma_1s_rad_s) did: its updates and the stance samples it left out as
+// rotating. One line, "TOOL: gyro bias: ...\n"; nothing before the alignment.
+std::string gyro_bias_text(const char* tool, const nav::AlignmentReport<double>& a, const Eigen::Vector3d& end_bias,
+                           const nav::HealthCounters& h, const nav::NavConfig& cfg);
+
 }  // namespace insole::app

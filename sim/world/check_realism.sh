@@ -1,8 +1,9 @@
 #!/bin/sh
 # Realism check of the simulated world against the paper's office experiment (pure ZUPT, section
 # 7: 14 +- 7 deg heading error, 2 +- 1.5 m final error): simulates `office` for seeds 1..10 with the
-# datasheet-tolerance board, replays with the default navigator and prints each seed's figures and
-# their distribution.
+# datasheet-tolerance board, replays with the default navigator as the paper's pure-ZUPT filter (no
+# zero angular-rate update: the paper's has none) and prints each seed's figures and their
+# distribution.
 # usage: check_realism.sh INSOLE_BINARY [WORK_DIR] [BOARD]
 set -eu
 insole=$1
@@ -10,10 +11,11 @@ work=${2:-$(mktemp -d)}
 board=${3:-insole_v1_datasheet}
 seeds="1 2 3 4 5 6 7 8 9 10"
 mkdir -p "$work"
+printf '{"zaru_sigma_1s_rad_s": 0}\n' > "$work/paper_zupt.json"
 for seed in $seeds; do
   "$insole" sim office -o "$work/office_$seed.lcm" --truth "$work/office_${seed}_truth.csv" --seed "$seed" \
     --board "$board" 2>/dev/null
-  "$insole" replay "$work/office_$seed.lcm" --csv "$work/office_${seed}_est.csv" 2>/dev/null
+  "$insole" replay "$work/office_$seed.lcm" --csv "$work/office_${seed}_est.csv" --config "$work/paper_zupt.json" 2>/dev/null
   "$insole" eval --truth "$work/office_${seed}_truth.csv" "$work/office_${seed}_est.csv" \
     --json "$work/office_${seed}_eval.json" >/dev/null 2>&1
   rm -f "$work/office_$seed.lcm"
@@ -29,7 +31,7 @@ for s, r in zip(seeds, runs):
 def dist(v):
     return (f"mean {statistics.mean(v):.1f} +- {statistics.stdev(v):.1f}, median {statistics.median(v):.1f}, "
             f"min {min(v):.1f}, max {max(v):.1f}")
-print(f"office, pure ZUPT, board {board}, {len(seeds)} seeds:")
+print(f"office, pure ZUPT (no ZARU), board {board}, {len(seeds)} seeds:")
 print(f"  |final heading error| deg: {dist(head)}   (paper 14 +- 7)")
 print(f"  final position error m:    {dist(fin)}   (paper 2 +- 1.5)")
 # The bound: the distribution over seeds is centred within the paper's figures: its mean and its

@@ -43,3 +43,23 @@ TEST(NavReport, AlignmentLineAndTheNotStillWarning) {
                           "0.50 deg/s bias prior"), std::string::npos) << warned;
     EXPECT_NE(warned.find("|mean - bias| = 2.66 deg/s"), std::string::npos) << warned;
 }
+
+TEST(NavReport, GyroBiasLineSaysWhatTheAngularRateUpdateDid) {
+    const double d = 3.14159265358979323846 / 180.0;
+    nav::NavConfig cfg;
+    nav::AlignmentReport<double> a;
+    nav::HealthCounters h;
+    EXPECT_EQ(app::gyro_bias_text("insole replay", a, Eigen::Vector3d::Zero(), h, cfg), "");  // never aligned
+    a.samples = 100;
+    a.gyro_bias = Eigen::Vector3d(0.31, -0.12, 0.45) * d;
+    h.zaru_updates = 812;
+    h.zaru_gated = 4031;
+    ASSERT_GT(cfg.zaru_sigma_1s_rad_s, 0.0);
+    const std::string on = app::gyro_bias_text("insole replay", a, Eigen::Vector3d(0.30, -0.10, 0.52) * d, h, cfg);
+    EXPECT_EQ(on, "insole replay: gyro bias: [+0.300 -0.100 +0.520] deg/s at the end (from [+0.310 -0.120 +0.450]); "
+                  "812 angular-rate updates, 4031 stance samples rotating faster than the 2.00 deg/s gate left out\n");
+    cfg.zaru_sigma_1s_rad_s = 0.0;
+    const std::string off = app::gyro_bias_text("insole replay", a, Eigen::Vector3d(0.30, -0.10, 0.45) * d, h, cfg);
+    EXPECT_NE(off.find("angular-rate update off"), std::string::npos) << off;
+    EXPECT_EQ(lines(off), 1);
+}

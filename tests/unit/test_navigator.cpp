@@ -97,6 +97,7 @@ double stand(Navigator<S>& nav, double fidget_amp_rad_s, double fidget_s, double
 TEST(Navigator, AlignmentShrinksAFidgetingStartsGyroMeanAndFlagsIt) {
     const Vec3<double> bg(0.004, -0.003, 0.004);  // 0.2 deg/s: inside the prior
     NavConfig cfg;
+    cfg.zaru_sigma_1s_rad_s = 0.0;  // the alignment alone: no ZARU to learn the bias later
     const double p = cfg.gyro_bias_prior_rad_s;
     ASSERT_GT(p, 0.0);
 
@@ -141,4 +142,65 @@ TEST(Navigator, AlignmentShrinksAFidgetingStartsGyroMeanAndFlagsIt) {
     stand(f, amp, 0.6, 1.0, bg);
     EXPECT_TRUE(f.alignment().not_still);
     EXPECT_NEAR(f.alignment().gyro_bias.z(), rf.gyro_bias.z(), 1e-4);
+}
+
+// The zero angular-rate update (NavConfig::zaru_sigma_1s_rad_s): standing still, the gyro reads its
+// bias, so the z part that the alignment got wrong (a fidgeting start under the old rule, which
+// keeps the run's mean) is learnt and the heading stops drifting; without it nothing corrects
+// that part (the yaw itself wraps over three minutes of the error). The filter starts sure of its bias (init_gyro_bias_rad_s, 0.03 deg/s), so the
+// learning takes minutes of standing, as the measurement's std says it should.
+TEST(Navigator, ZaruLearnsTheZBiasTheAlignmentGotWrong) {
+    const Vec3<double> bg(0.004, -0.003, 0.004);
+    NavConfig on;
+    ASSERT_GT(on.zaru_sigma_1s_rad_s, 0.0);  // on by default
+    on.gyro_bias_prior_rad_s = 0.0;  // keep the fidget's mean: a z-bias error of > 0.015 rad/s
+    NavConfig off = on;
+    off.zaru_sigma_1s_rad_s = 0.0;
+    const double amp = 0.06, still_s = 180.0;
+    Navigator<double> a(off, 200.0), b(on, 200.0);
+    stand(a, amp, 0.6, still_s, bg);
+    stand(b, amp, 0.6, still_s, bg);
+    const double err_off = std::fabs(a.state().bg.z() - bg.z());
+    const double err_on = std::fabs(b.state().bg.z() - bg.z());
+    EXPECT_GT(err_off, 0.015);
+    EXPECT_LT(err_on, 0.25 * err_off);  // the z-bias error is the heading's drift rate
+    EXPECT_EQ(a.health().zaru_updates, 0u);
+    EXPECT_GT(b.health().zaru_updates, static_cast<std::uint32_t>(0.9 * still_s / on.zaru_block_s));
+    // float: the same estimate
+    Navigator<float> f(on, 200.0);
+    stand(f, amp, 0.6, still_s, bg);
+    EXPECT_NEAR(static_cast<double>(f.state().bg.z()), b.state().bg.z(), 2e-4);
+}
+
+// A stance sample whose bias-corrected rate exceeds zaru_gate_rad_s is not used: a foot pivoting
+// at 4 deg/s about the vertical still passes the stance test, and a ZARU on it would read the
+// pivot as bias.
+TEST(Navigator, ZaruLeavesAPivotingStanceAlone) {
+    const double rate = 200.0, pivot = 4.0 * 3.14159265358979323846 / 180.0;
+    auto run = [&](double gate, std::uint32_t& gated) {
+        NavConfig cfg;
+        cfg.zaru_gate_rad_s = gate;
+        Navigator<double> nav(cfg, rate);
+        std::mt19937 rng(3);
+        std::normal_distribution<double> n01(0.0, 1.0);
+        NavOutput<double> out;
+        long stance = 0, n = static_cast<long>(61.0 * rate);
+        for (long k = 0; k < n; ++k) {
+            const double t = static_cast<double>(k) / rate;
+            ImuSample<double> s;
+            s.t_us = static_cast<std::int64_t>(std::llround(t * 1e6));
+            s.accel = Vec3<double>(0.005 * n01(rng), 0.005 * n01(rng), -9.80665 + 0.005 * n01(rng));
+            s.gyro = Vec3<double>(0.001 * n01(rng), 0.001 * n01(rng), (t < 1.0 ? 0.0 : pivot) + 0.001 * n01(rng));
+            EXPECT_TRUE(nav.process(s, out));
+            if (t >= 1.0 && out.stance) ++stance;
+        }
+        EXPECT_GT(stance, static_cast<long>(59.0 * rate));  // the pivot is "stance" to SHOE
+        gated = nav.health().zaru_gated;
+        return nav.state().bg.z();
+    };
+    std::uint32_t gated = 0, ungated = 0;
+    EXPECT_LT(std::fabs(run(NavConfig{}.zaru_gate_rad_s, gated)), 1e-3);  // gated: the bias stays ~0
+    EXPECT_GT(gated, static_cast<std::uint32_t>(59.0 * rate));
+    EXPECT_GT(run(1.0, ungated), 0.4 * pivot);  // no gate: the pivot became bias
+    EXPECT_EQ(ungated, 0u);
 }

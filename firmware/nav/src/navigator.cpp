@@ -19,6 +19,12 @@ Navigator<S, Pol>::Navigator(const NavConfig& cfg, double nominal_rate_hz) : cfg
     nominal_dt_ = S(1.0 / rate);
     zupt_sigma_ = S(cfg.zupt_sigma_m_s);
     zupt_sigma_gain_ = S(cfg.zupt_sigma_gain);
+    zaru_gate_sq_ = S(cfg.zaru_gate_rad_s * cfg.zaru_gate_rad_s);
+    zaru_sigma_1s_ = S(cfg.zaru_sigma_1s_rad_s);
+    const double zaru_block = std::round(cfg.zaru_block_s * rate);
+    zaru_block_n_ = !(cfg.zaru_sigma_1s_rad_s > 0.0) ? 0u
+                    : zaru_block < 1.0                ? 1u
+                                                      : static_cast<std::uint32_t>(std::min(zaru_block, 1e6));
     shoe_.configure(cfg.shoe, rate, S(cfg.gravity_m_s2));
     ekf_.init(cfg);
     const double need = std::ceil(cfg.align_s * rate);
@@ -121,6 +127,9 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::process(con
         profile::begin(profile::Stage::Detectors);
         if (!stance && prev_stance_) finish_stance(out);
         profile::end(profile::Stage::Detectors);
+        profile::begin(profile::Stage::Zupt);
+        if (!stance && zaru_n_ > 0u) apply_zaru();  // the stance's last, partial block
+        profile::end(profile::Stage::Zupt);
         profile::begin(profile::Stage::Mechanize);
         const Vec3<S> a_n = mechanize(x_, in.accel, in.gyro, dt, g_n_);
         profile::end(profile::Stage::Mechanize);
@@ -137,6 +146,17 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::process(con
             if (ekf_.zupt(x_.v, sigma, dx) == UpdateStatus::Applied) {
                 ErrorStateEkf<S, Pol>::inject(x_, dx);
                 ++health_.zupt_updates;
+            }
+            if (zaru_block_n_ > 0u) {
+                // The foot is still in rotation too (NavConfig::zaru_gate_rad_s): the gyro reads
+                // its bias. The passing samples are averaged over a block, one update each.
+                const Vec3<S> w = in.gyro - x_.bg;
+                if (!(w.squaredNorm() < zaru_gate_sq_)) {
+                    ++health_.zaru_gated;
+                } else {
+                    zaru_sum_ += w;
+                    if (++zaru_n_ >= zaru_block_n_) apply_zaru();
+                }
             }
         }
         profile::end(profile::Stage::Zupt);
@@ -183,6 +203,21 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::process(con
     fill_output(in, out);
     out.stance = stance;
     return true;
+}
+
+// One zero angular-rate update from the mean bias-corrected rate of zaru_n_ passing stance
+// samples: its std is sigma_1s / sqrt(the time they span) (NavConfig::zaru_sigma_1s_rad_s).
+template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::apply_zaru() {
+    using std::sqrt;
+    const S n = S(zaru_n_);
+    const S sigma = zaru_sigma_1s_ / sqrt(n * nominal_dt_);
+    VecN<S> dx;
+    if (ekf_.zaru(Vec3<S>(zaru_sum_ / n), sigma, dx) == UpdateStatus::Applied) {
+        ErrorStateEkf<S, Pol>::inject(x_, dx);
+        ++health_.zaru_updates;
+    }
+    zaru_sum_.setZero();
+    zaru_n_ = 0u;
 }
 
 template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::finish_stance(NavOutput<S>& out) {

@@ -7,6 +7,10 @@
     tools/score geometry TRAJ                  straight-line heading stability, climb height
     tools/score pyshoe-label-agreement DIR     agreement of the stored PyShoe labels with zv_vicon_opt,
                                                and of a per-trial agreement-tuned SHOE (the ceiling)
+    tools/score stance-rate DIR [GATE_DEG]     the angular rate of the foot in stance, from the
+                                               replayed recordings in DIR (REC.lcmlog beside its
+                                               REC.traj.csv, as the realdata drivers leave them):
+                                               what the ZARU's gate passes and its noise per second
 
 Prints one JSON object on stdout. The trajectory CSV header must be exactly
 t,x,y,z,vx,vy,vz,roll,pitch,yaw,stance,qsf (NED metres, m/s, radians, stance/qsf 0/1).
@@ -272,6 +276,69 @@ def pyshoe_label_agreement(dataset_dir, reference='zv_vicon_opt'):
             'shoe_per_trial_agreement_oracle': round(oracle / total, 4)}
 
 
+def stance_rate(dataset_dir, gate_deg=2.0, standstill_s=1.0, min_samples=5):
+    """The foot's angular rate in the navigator's own stances: what NavConfig's zero angular-rate
+    update sees. Per trial the gyro bias is the median rate over its standstills (stances of at
+    least `standstill_s`); a trial without one is skipped. A stance sample passes when
+    |w - b| < gate. Per stance with at least `min_samples` passing samples, m = their mean
+    residual and d = their duration; sigma_1s = sqrt(mean(m^2 d)) per axis is the std of one
+    second's mean, i.e. the ZARU's noise per second of passing samples (NavConfig::
+    zaru_sigma_1s_rad_s), whatever the sample rate or the correlation of the residual."""
+    import glob
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import gait_stats
+    gate = math.radians(gate_deg)
+    acc = {'walking': [], 'standstill': []}
+    rates, walk_rates, passed, samples, trials, skipped = [], [], 0, 0, 0, []
+    for rec in sorted(glob.glob(os.path.join(dataset_dir, '*.lcmlog'))):
+        traj = rec[:-len('.lcmlog')] + '.traj.csv'
+        if not os.path.exists(traj):
+            continue
+        t, _, g = gait_stats.read_recording(rec)
+        t_st, st = gait_stats.read_stance(traj)
+        if len(t_st) != len(t):
+            raise ScoreError('%s: %d rows, but %s has %d samples (replay it again)' % (traj, len(t_st), rec, len(t)))
+        dt = float(np.median(np.diff(t)))
+        edges = np.diff(np.concatenate([[0], st.astype(int), [0]]))
+        runs = list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]))
+        still = [(a, b) for a, b in runs if (b - a) * dt >= standstill_s]
+        if not still:
+            skipped.append(os.path.basename(rec))
+            continue
+        trials += 1
+        bias = np.median(np.concatenate([g[a:b] for a, b in still]), axis=0)
+        for a, b in runs:
+            r = g[a:b] - bias
+            n = np.linalg.norm(r, axis=1)
+            rates.append(n)
+            if (b - a) * dt < standstill_s:
+                walk_rates.append(n)
+            ok = n < gate
+            samples += len(n)
+            passed += int(ok.sum())
+            if ok.sum() >= min_samples:
+                kind = 'standstill' if (b - a) * dt >= standstill_s else 'walking'
+                acc[kind].append(r[ok].mean(axis=0) ** 2 * (ok.sum() * dt))
+    if not trials:
+        raise ScoreError('%s: no replayed recording with a standstill of %.1f s' % (dataset_dir, standstill_s))
+    out = {'dir': dataset_dir, 'trials': trials, 'skipped_no_standstill': skipped, 'gate_deg_s': gate_deg,
+           'stance_samples': samples, 'passed_fraction': round(passed / samples, 3),
+           'median_stance_rate_deg_s': round(math.degrees(float(np.median(np.concatenate(rates)))), 2),
+           'median_walking_stance_rate_deg_s':
+               round(math.degrees(float(np.median(np.concatenate(walk_rates)))), 2) if walk_rates else None}
+    pooled = []
+    for kind, v in acc.items():
+        if v:
+            v = np.array(v)
+            pooled.append(v)
+            out['sigma_1s_rad_s_' + kind] = [round(float(x), 5) for x in np.sqrt(v.mean(axis=0))]
+            out['stances_' + kind] = len(v)
+    if pooled:
+        v = np.concatenate(pooled)
+        out['sigma_1s_rad_s'] = round(float(np.sqrt(v.mean())), 5)  # pooled over stances and axes
+    return out
+
+
 def shoe_statistic(acc, gyro, w, sigma_a, sigma_w, g=9.8):
     """SHOE (Skog et al. 2010) over a centred window of w samples, per sample: the mean over the
     window of |a - g u|^2 / sigma_a^2 + |omega|^2 / sigma_w^2, u the window's mean specific-force
@@ -296,6 +363,8 @@ def main(argv):
             r = score_geometry(argv[1])
         elif len(argv) >= 2 and argv[0] == 'pyshoe-label-agreement':
             r = pyshoe_label_agreement(argv[1])
+        elif len(argv) >= 2 and argv[0] == 'stance-rate':
+            r = stance_rate(argv[1], float(argv[2]) if len(argv) >= 3 else 2.0)
         else:
             print(__doc__, file=sys.stderr)
             return 2

@@ -87,6 +87,20 @@ struct NavConfig {
     ShoeConfig shoe{};
     double zupt_sigma_m_s = 0.005;         // ZUPT pseudo-measurement std of a still window
     double zupt_sigma_gain = 1.0;          // std x (1 + gain T/gamma): weaker near the threshold
+    // Zero angular-rate update (ZARU) in stance: a still foot's gyro reads its own bias, which
+    // makes the z (heading) part observable; ZUPTs reach only x and y, through the tilt. A stance
+    // sample whose bias-corrected rate exceeds `zaru_gate_rad_s` is not used: in a walking stance
+    // the foot rolls and pivots (pyshoe_vicon's walking stances: a median of 6.5 deg/s), so what
+    // passes are standstills and the quiet moments of a stance. The passing samples are averaged
+    // over blocks of `zaru_block_s` (and the stance's last, partial block), one update per block,
+    // with std sigma_1s / sqrt(the block's time span): what passes is mostly slow sway,
+    // correlated over ~0.1 s, so the information grows with time, not with the sample count.
+    // sigma_1s = `zaru_sigma_1s_rad_s`: 0.0025 rad/s is pyshoe_vicon's 0.0022 (the std of a
+    // stance's mean passing rate, per second of it: `tools/score stance-rate`), rounded up; the
+    // other four sets give 0.0014-0.0038 (README "Zero angular-rate update"). <= 0: off.
+    double zaru_sigma_1s_rad_s = 0.0025;
+    double zaru_gate_rad_s = 2.0 * 3.14159265358979323846 / 180.0;
+    double zaru_block_s = 0.025;
     // Initial error-state standard deviations.
     double init_att_rp_rad = 0.5 * 3.14159265358979323846 / 180.0;
     double init_att_yaw_rad = 0.1 * 3.14159265358979323846 / 180.0;

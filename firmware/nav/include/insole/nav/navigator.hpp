@@ -38,6 +38,7 @@ private:
     Vec3<S> gyro_bias_estimate();
     void fill_output(const ImuSample<S>& in, NavOutput<S>& out);
     void finish_stance(NavOutput<S>& out);
+    void apply_zaru();
     // Once per run at most (MagConfig::initial_heading_from_mag); in src/navigator_heading.cpp.
     void set_heading_from_mag(S mag_heading, S ins_yaw, S var_yaw, NavOutput<S>& out);
 
@@ -55,6 +56,10 @@ private:
     S dt_cache_ = S(0);
     bool dt_cache_gap_ = false;
     S zupt_sigma_ = S(0), zupt_sigma_gain_ = S(0);  // cfg_ in S
+    // Zero angular-rate update: the passing stance samples of the block so far (apply_zaru).
+    S zaru_sigma_1s_ = S(0), zaru_gate_sq_ = S(0);
+    Vec3<S> zaru_sum_ = Vec3<S>::Zero();
+    std::uint32_t zaru_n_ = 0, zaru_block_n_ = 0;  // block_n 0: off
     NavMode mode_ = NavMode::Aligning;
     bool have_prev_ = false;
     std::int64_t prev_t_us_ = 0;
