@@ -214,3 +214,44 @@ def test_pyshoe_score_of_truth_is_zero(tmp_path):
                header=score.TRAJ_HEADER, comments='')
     r = score.score_pyshoe(str(traj), str(truth))
     assert r['armse_m'] < 1e-3 and r['stance_agreement'] == 1.0
+
+
+def test_stance_rate_recovers_a_known_sway(tmp_path):
+    """tools/score stance-rate (the source of NavConfig::zaru_sigma_1s_rad_s) on a synthetic walk
+    whose quiet stance samples sit off the bias by a mean of known std sigma / sqrt(their span),
+    behind rotating samples the 2 deg/s gate must leave out, between two standstills."""
+    rate, sigma = 200.0, 0.003
+    rng = np.random.default_rng(4)
+    b = np.array([0.01, -0.005, 0.003])
+    gyr, st = [], []
+
+    def add(n, w, stance):
+        gyr.extend(b + w + 1e-5 * rng.standard_normal((n, 3)))
+        st.extend([stance] * n)
+    add(400, np.zeros(3), 1)                   # 2 s standstill
+    for _ in range(200):
+        add(80, np.array([0.0, 3.0, 0.0]), 0)  # swing
+        add(20, np.array([0.0, 0.2, 0.0]), 1)  # heel-to-flat roll, 11 deg/s: gated
+        add(40, rng.standard_normal(3) * sigma / math.sqrt(40 / rate), 1)  # quiet: passes
+    add(80, np.array([0.0, 3.0, 0.0]), 0)
+    add(400, np.zeros(3), 1)
+    gyr, st = np.array(gyr), np.array(st)
+    n = len(st)
+    t_us = np.round(np.arange(n) * 1e6 / rate).astype(np.int64)
+    acc = np.tile([0.0, 0.0, -9.80665], (n, 1))
+    importer.write_log(str(tmp_path / 'walk.lcmlog'), 'synthetic', 'test', rate, {}, t_us, np.arange(n), acc, gyr,
+                       np.zeros(n, bool), np.zeros((n, 3)))
+    z = np.zeros(n)
+    np.savetxt(tmp_path / 'walk.traj.csv', np.column_stack([t_us * 1e-6, z, z, z, z, z, z, z, z, z, st, z]),
+               delimiter=',', header=score.TRAJ_HEADER, comments='')
+    r = score.stance_rate(str(tmp_path))
+    assert r['trials'] == 1 and r['stances_walking'] == 200 and r['stances_standstill'] == 2
+    assert abs(r['passed_fraction'] - (800 + 200 * 40) / (800 + 200 * 60)) < 1e-3
+    for s in r['sigma_1s_rad_s_walking']:
+        assert abs(s - sigma) < 0.15 * sigma, r
+    assert max(r['sigma_1s_rad_s_standstill']) < 0.1 * sigma, r
+    with open(tmp_path / 'walk.traj.csv') as f:
+        head = f.readlines()[:-5]
+    (tmp_path / 'walk.traj.csv').write_text(''.join(head))
+    with pytest.raises(score.ScoreError, match='rows'):
+        score.stance_rate(str(tmp_path))

@@ -299,8 +299,7 @@ def stance_rate(dataset_dir, gate_deg=2.0, standstill_s=1.0, min_samples=5):
         if len(t_st) != len(t):
             raise ScoreError('%s: %d rows, but %s has %d samples (replay it again)' % (traj, len(t_st), rec, len(t)))
         dt = float(np.median(np.diff(t)))
-        edges = np.diff(np.concatenate([[0], st.astype(int), [0]]))
-        runs = list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]))
+        runs = stance_phases({'stance': st.astype(float), 't': t_st}, min_len=1, min_swing_s=0.0)  # every run
         still = [(a, b) for a, b in runs if (b - a) * dt >= standstill_s]
         if not still:
             skipped.append(os.path.basename(rec))

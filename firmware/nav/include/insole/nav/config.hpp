@@ -94,7 +94,7 @@ struct NavConfig {
     // passes are standstills and the quiet moments of a stance. The passing samples are averaged
     // over blocks of `zaru_block_s` (and the stance's last, partial block), one update per block,
     // with std sigma_1s / sqrt(the block's time span): what passes is mostly slow sway,
-    // correlated over ~0.1 s, so the information grows with time, not with the sample count.
+    // correlated from sample to sample, so the information grows with time, not with the count.
     // sigma_1s = `zaru_sigma_1s_rad_s`: 0.0025 rad/s is pyshoe_vicon's 0.0022 (the std of a
     // stance's mean passing rate, per second of it: `tools/score stance-rate`), rounded up; the
     // other four sets give 0.0014-0.0038 (README "Zero angular-rate update"). <= 0: off.

@@ -55,7 +55,7 @@ template <typename S> struct StepEvent {
 // Counters of everything the filter refused, clamped or repaired.
 struct HealthCounters {
     std::uint32_t zupt_updates = 0;
-    std::uint32_t zaru_updates = 0;      // zero angular-rate updates applied (stance samples)
+    std::uint32_t zaru_updates = 0;      // zero angular-rate updates applied (one per block)
     std::uint32_t zaru_gated = 0;        // stance samples rotating faster than the ZARU gate
     std::uint32_t updates_rejected_negative_variance = 0;
     std::uint32_t variance_clamped_floor = 0;
