@@ -116,6 +116,7 @@ public:
             h.imu_alive = static_cast<std::int8_t>(static_cast<int>(v[can::health::imu_alive]));
             h.imu_fault = static_cast<std::int8_t>(static_cast<int>(v[can::health::imu_fault]));
             h.mode = mode_;
+            mark_heading_aid_not_carried(h);
             pub_.publish_health(h);
             break;
         }

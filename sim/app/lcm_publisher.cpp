@@ -48,7 +48,24 @@ insole::health_t to_health_msg(std::int64_t t_us, const nav::HealthCounters& c, 
     m.imu_alive = static_cast<std::int8_t>(imu_alive);
     m.imu_fault = static_cast<std::int8_t>(imu_fault);
     m.mode = static_cast<std::int8_t>(mode);
+    m.zaru_updates = c.zaru_updates;
+    m.mag_stances = c.mag_stances;
+    m.heading_detections = c.heading_detections;
+    m.heading_updates = c.heading_updates;
+    m.heading_rejected_gate = c.heading_rejected_gate;
+    m.last_heading_update_us = -1;
+    m.heading_initialised = static_cast<std::int8_t>(c.heading_initialised != 0 ? 1 : 0);
     return m;
+}
+
+void mark_heading_aid_not_carried(insole::health_t& m) {
+    m.zaru_updates = -1;
+    m.mag_stances = -1;
+    m.heading_detections = -1;
+    m.heading_updates = -1;
+    m.heading_rejected_gate = -1;
+    m.last_heading_update_us = -1;
+    m.heading_initialised = -1;
 }
 
 LcmPublisher::LcmPublisher(const std::string& url, PublishOptions opt) : owned_(open_lcm(url)), opt_(opt) {

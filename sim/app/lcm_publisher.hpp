@@ -95,8 +95,13 @@ template <typename S> insole::detector_t to_detector_msg(const nav::NavOutput<S>
     return m;
 }
 
+// The counters of `c`; last_heading_update_us is -1 (the publisher, which sees every output,
+// fills it in).
 insole::health_t to_health_msg(std::int64_t t_us, const nav::HealthCounters& c, nav::NavMode mode,
                                std::uint8_t imu_alive, std::uint8_t imu_fault);
+// Marks the heading-aid fields of `m` as not carried (-1): a health record rebuilt from the CAN
+// bus or the board's serial health record, neither of which has them.
+void mark_heading_aid_not_carried(insole::health_t& m);
 
 struct PublishOptions {
     double pose_hz = 0.0;         // 0: every output; else at most this rate on the output clock
@@ -135,8 +140,13 @@ public:
         } else if (opt_.detector) {
             publish_detector(to_detector_msg(o));
         }
+        if (h.heading_updates != heading_updates_seen_) {  // every output, not only at 1 Hz
+            heading_updates_seen_ = h.heading_updates;
+            last_heading_update_us_ = o.t_us;
+        }
         if (opt_.health && health_due(o.t_us)) {
             insole::health_t m = to_health_msg(o.t_us, h, o.mode, imu_alive, imu_fault);
+            m.last_heading_update_us = last_heading_update_us_;
             if (fusion) {
                 m.mag_fault = static_cast<std::int8_t>(fusion->mag_excluded);
                 for (int i = 0; i < nav::kArrayImuCount; ++i) m.imu_reason[i] = static_cast<std::int8_t>(fusion->reason[i]);
@@ -172,6 +182,8 @@ private:
     int batched_ = 0;
     bool pose_started_ = false, health_started_ = false;
     std::int64_t next_pose_us_ = 0, next_health_us_ = 0;
+    std::uint32_t heading_updates_seen_ = 0;
+    std::int64_t last_heading_update_us_ = -1;
 };
 
 }  // namespace insole::app

@@ -263,6 +263,7 @@ BoardMessage BoardMessages::convert(const sl::DecodedRecord& r, SerialHost& host
         c.nonfinite_inputs_dropped = h.nav_dropped;
         out.kind = BoardMessage::Kind::Health;
         out.health = to_health_msg(host.board_time_us(h.t_us), c, last_.mode, h.imu_alive, 0);
+        mark_heading_aid_not_carried(out.health);
     }
     return out;
 }

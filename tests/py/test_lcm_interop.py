@@ -60,6 +60,8 @@ def handler(ch, data):
         return
     if ch == 'INSOLE_POSE':
         got[ch].append([m.t_us] + list(m.position) + list(m.velocity) + list(m.euler) + [int(m.stance)])
+    elif ch == 'INSOLE_HEALTH':
+        got[ch].append([m.t_us, m.zupt_updates, m.heading_updates, m.zaru_updates, m.last_heading_update_us])
     else:
         got[ch].append(m.t_us)
 lc = lcm.LCM(url)
@@ -206,7 +208,11 @@ def test_lcm_logger_records_replay_and_python_decodes_it(netns, walk):
     assert math.fsum(m.dx for m in got['INSOLE_STEP']) == pytest.approx(SECONDS - 1, abs=0.1)
     t_health = [m.t_us for m in got['INSOLE_HEALTH']]
     assert all(b - a == 1000000 for a, b in zip(t_health, t_health[1:]))
-    assert got['INSOLE_HEALTH'][-1].mode == 1 and got['INSOLE_HEALTH'][-1].zupt_updates > 0
+    last = got['INSOLE_HEALTH'][-1]
+    assert last.mode == 1 and last.zupt_updates > 0
+    # replay has every counter: the synthetic walk's standstill feeds the angular-rate update,
+    # and with --method zupt no heading measurement is ever applied
+    assert last.zaru_updates > 0 and last.heading_updates == 0 and last.last_heading_update_us == -1
 
 
 def test_lcm_batched_full_rate_channels_decode_in_python(netns, walk):
@@ -328,7 +334,11 @@ def test_candump_through_can2lcm_to_python_within_can_resolution(netns, walk):
             assert abs(diff) <= half['ang'] + 1e-9, (k, p, row)
         assert p[10] == row[10]
     assert len(res['got']['INSOLE_STEP']) == 5
-    assert len(res['got']['INSOLE_HEALTH']) >= SECONDS - 1
+    health = res['got']['INSOLE_HEALTH']
+    assert len(health) >= SECONDS - 1
+    # The bus carries neither ZUPT nor heading-aid counters: can2lcm says so (-1), it never
+    # invents a 0 that would read as "no heading fix yet".
+    assert all(h[1:] == [-1, -1, -1, -1] for h in health), health
 
 
 def test_can2lcm_names_malformed_candump_lines_and_counts_unknown_ids(walk, tmp_path):

@@ -125,7 +125,7 @@ def test_monitor_in_process_over_memq(tmp_path):
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     import monitor
-    from insole import pose_t, detector_t
+    from insole import pose_t, detector_t, health_t
     lc = lcm.LCM('memq://')
     mon = monitor.Monitor(lc)
     for i in range(N):
@@ -136,6 +136,8 @@ def test_monitor_in_process_over_memq(tmp_path):
         m.euler = [0.0, 0.0, math.pi / 2]
         m.distance_m = 0.5 * i
         m.stance = i % 10 < 4
+        m.cov_diag = [1e-4] * 15
+        m.cov_diag[2] = math.radians(2.5) ** 2  # yaw variance
         lc.publish('INSOLE_POSE', m.encode())
         d = detector_t()
         d.t_us = m.t_us
@@ -148,6 +150,33 @@ def test_monitor_in_process_over_memq(tmp_path):
     assert s['pose_messages'] == N and s['detector_messages'] == N
     assert s['malformed_messages'] == 1 and s['foreign_messages'] == 1
     assert s['last_heading_deg'] == pytest.approx(90.0)
+    assert s['heading_sigma_deg'] == pytest.approx(2.5) and s['health_messages'] == 0
+    assert 'heading_fixes' not in s and 'heading σ 2.5°' in mon.status_line()
+
+    h = health_t()
+    h.t_us, h.mode, h.imu_alive, h.imu_fault = 60_000_000, 1, -1, 1 << 5  # int8: 0xFF is -1
+    h.zupt_updates, h.zaru_updates, h.heading_updates, h.heading_rejected_gate = 900, 40, 3, 1
+    h.last_heading_update_us = 56_000_000
+    lc.publish('INSOLE_HEALTH', h.encode())
+    mon.pump(0.2)
+    s = mon.summary()
+    assert s['health_messages'] == 1 and s['mode'] == 'navigating'
+    assert s['imus_answering'] == 8 and s['imus_excluded'] == '5'
+    assert (s['heading_fixes'], s['heading_fixes_rejected'], s['zaru_updates']) == (3, 1, 40)
+    assert s['last_heading_fix_age_s'] == pytest.approx(4.0)
+    assert 'heading fixes 3 (last 4 s ago)' in mon.status_line()
+    h.heading_updates, h.last_heading_update_us = 0, -1
+    lc.publish('INSOLE_HEALTH', h.encode())
+    mon.pump(0.2)
+    assert mon.summary()['last_heading_fix_age_s'] == 'none yet'
+    # rebuilt from the CAN bus: the counters are not carried, and the monitor does not say 0
+    for f in ('zupt_updates', 'zaru_updates', 'heading_updates', 'heading_rejected_gate', 'last_heading_update_us'):
+        setattr(h, f, -1)
+    lc.publish('INSOLE_HEALTH', h.encode())
+    mon.pump(0.2)
+    s = mon.summary()
+    assert s['heading_fixes'] == 'n/a' and s['last_heading_fix_age_s'] == 'n/a' and s['zupt_updates'] == 'n/a'
+    assert 'heading fixes n/a (last n/a)' in mon.status_line()
     fig = plt.figure()
     mon.draw(fig)
     png = str(tmp_path / 'memq.png')

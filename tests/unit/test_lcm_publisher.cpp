@@ -18,6 +18,7 @@ struct Sink {
     std::map<std::string, int> count;
     std::vector<insole::pose_t> poses;
     std::vector<insole::step_t> steps;
+    std::vector<insole::health_t> health;
     void on(const lcm::ReceiveBuffer* rb, const std::string& ch) {
         ++count[ch];
         if (ch == "INSOLE_POSE") {
@@ -28,6 +29,10 @@ struct Sink {
             insole::step_t s;
             ASSERT_GE(s.decode(rb->data, 0, static_cast<int>(rb->data_size)), 0);
             steps.push_back(s);
+        } else if (ch == "INSOLE_HEALTH") {
+            insole::health_t h;
+            ASSERT_GE(h.decode(rb->data, 0, static_cast<int>(rb->data_size)), 0);
+            health.push_back(h);
         }
     }
 };
@@ -86,6 +91,47 @@ TEST(LcmPublisher, FullRatePoseDetectorAndOneHertzHealth) {
     EXPECT_DOUBLE_EQ(p.cov_diag[14], 1e-4);
     EXPECT_EQ(p.step_count, 3);
     EXPECT_DOUBLE_EQ(p.distance_m, 4.5);
+}
+
+// A commander needs to see that the heading is still being corrected: the aids' counters and
+// the time of the last applied heading measurement, found on every output although health goes
+// out at 1 Hz.
+TEST(LcmPublisher, HealthCarriesTheHeadingAidsAndWhenAHeadingWasLastApplied) {
+    lcm::LCM lc("memq://");
+    Sink sink;
+    lc.subscribe("INSOLE_HEALTH", &Sink::on, &sink);
+    LcmPublisher pub(lc);
+    insole::nav::HealthCounters h;
+    h.zaru_updates = 11;
+    h.mag_stances = 9;
+    h.heading_detections = 5;
+    h.heading_rejected_gate = 1;
+    h.heading_initialised = 1;
+    for (int i = 0; i < 1000; ++i) {  // 2.5 s at 400 Hz; health at t = 0, 1, 2 s
+        if (i == 601) h.heading_updates = 1;  // t = 1.5025 s, between two health messages
+        if (i == 703) h.heading_updates = 2;  // t = 1.7575 s
+        pub.on_output(output(i * 2500), h);
+        drain(lc);
+    }
+    ASSERT_EQ(sink.health.size(), 3u);
+    for (const auto& m : sink.health) {
+        EXPECT_EQ(m.zaru_updates, 11);
+        EXPECT_EQ(m.mag_stances, 9);
+        EXPECT_EQ(m.heading_detections, 5);
+        EXPECT_EQ(m.heading_rejected_gate, 1);
+        EXPECT_EQ(m.heading_initialised, 1);
+    }
+    EXPECT_EQ(sink.health[1].heading_updates, 0);
+    EXPECT_EQ(sink.health[1].last_heading_update_us, -1);  // none yet
+    EXPECT_EQ(sink.health[2].heading_updates, 2);
+    EXPECT_EQ(sink.health[2].last_heading_update_us, 703 * 2500);
+
+    insole::health_t rebuilt = insole::app::to_health_msg(0, h, insole::nav::NavMode::Navigating, 0xFF, 0);
+    insole::app::mark_heading_aid_not_carried(rebuilt);  // CAN / serial: not a 0 that reads "no fix"
+    EXPECT_EQ(rebuilt.heading_updates, -1);
+    EXPECT_EQ(rebuilt.zaru_updates, -1);
+    EXPECT_EQ(rebuilt.heading_initialised, -1);
+    EXPECT_EQ(rebuilt.last_heading_update_us, -1);
 }
 
 TEST(LcmPublisher, PoseDecimatedToFiftyHertz) {

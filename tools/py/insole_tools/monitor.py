@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Monitor an insole LCM bus: trajectory, heading and stance/QSF flags from INSOLE_POSE, the SHOE
-statistic against its threshold from INSOLE_DETECTOR when present.
+statistic against its threshold from INSOLE_DETECTOR when present, and from INSOLE_HEALTH whether
+the heading is still being corrected (magnetic heading fixes, how long since the last, the
+heading's σ) and which IMUs answer or are excluded.
 
 Live window by default; `--snapshot out.png --duration S` runs headless for S seconds, writes the
 PNG and prints a text summary (message counts, time span, distance, malformed and foreign
@@ -14,7 +16,9 @@ import sys
 import time
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..', '..'))
-POSE, DETECTOR = 'INSOLE_POSE', 'INSOLE_DETECTOR'  # firmware/protocol/include/insole/protocol/channels.hpp
+POSE, DETECTOR, HEALTH, STEP = 'INSOLE_POSE', 'INSOLE_DETECTOR', 'INSOLE_HEALTH', 'INSOLE_STEP'  # protocol/channels.hpp
+YAW_VAR = 2  # attitude z in pose_t.cov_diag (firmware/nav/include/insole/nav/state_layout.hpp)
+MODES = {0: 'aligning', 1: 'navigating'}
 
 
 def fail(msg, code=2):
@@ -28,20 +32,22 @@ def lcm_types():
         fail('generated Python LCM types not found in %s (build the project, or set INSOLE_LCMTYPES_PY)' % d)
     if d not in sys.path:
         sys.path.insert(0, d)
-    from insole import pose_t, detector_t
-    return pose_t, detector_t
+    from insole import pose_t, detector_t, health_t, step_t
+    return pose_t, detector_t, health_t, step_t
 
 
 class Monitor:
     """Collects the bus traffic of one LCM instance (udpm, memq, ...)."""
 
     def __init__(self, lc, max_points=200000):
-        self.pose_t, self.detector_t = lcm_types()
+        self.pose_t, self.detector_t, self.health_t, self.step_t = lcm_types()
         self.lc = lc
         self.max_points = max_points
         self.poses = []      # (t_s, n, e, d, yaw, stance, qsf, distance_m, step_count)
         self.detector = []   # (t_s, shoe_stat, shoe_threshold)
-        self.counts = {POSE: 0, DETECTOR: 0}
+        self.counts = {POSE: 0, DETECTOR: 0, HEALTH: 0, STEP: 0}
+        self.health = None   # the newest health_t
+        self.yaw_sigma = []  # (t_s, deg), from the poses that carry a finite yaw variance
         self.malformed = {}
         self.foreign = {}
         self.sub = lc.subscribe('.*', self._on_message)
@@ -55,9 +61,16 @@ class Monitor:
                 if not all(math.isfinite(v) for v in row[:5]):
                     raise ValueError('non-finite pose')
                 self._keep(self.poses, row)
+                yv = m.cov_diag[YAW_VAR]
+                if math.isfinite(yv) and yv >= 0:
+                    self._keep(self.yaw_sigma, (row[0], math.degrees(math.sqrt(yv))))
             elif channel == DETECTOR:
                 m = self.detector_t.decode(data)
                 self._keep(self.detector, (m.t_us * 1e-6, m.shoe_stat, m.shoe_threshold))
+            elif channel == HEALTH:
+                self.health = self.health_t.decode(data)
+            elif channel == STEP:
+                self.step_t.decode(data)  # counted; the pose carries the step count
             else:
                 self.foreign[channel] = self.foreign.get(channel, 0) + 1
                 return
@@ -95,11 +108,53 @@ class Monitor:
             'stance_fraction': (sum(r[5] for r in p) / len(p)) if p else 0.0,
             'qsf_updates': sum(1 for a, b in zip(p, p[1:]) if b[6] and not a[6]),
         }
+        s.update(self.health_summary())
         if self.malformed:
             s['malformed_by_channel'] = ' '.join('%s=%d' % kv for kv in sorted(self.malformed.items()))
         if self.foreign:
             s['foreign_by_channel'] = ' '.join('%s=%d' % kv for kv in sorted(self.foreign.items()))
         return s
+
+    def health_summary(self):
+        """What the newest INSOLE_HEALTH says about the heading aids and the array. Counters the
+        source does not carry (-1: the CAN bus, the board's serial record) read 'n/a'."""
+        h = self.health
+        s = {'health_messages': self.counts[HEALTH], 'step_messages': self.counts[STEP]}
+        if self.yaw_sigma:
+            s['heading_sigma_deg'] = round(self.yaw_sigma[-1][1], 2)
+        if h is None:
+            return s
+        def n(v):
+            return 'n/a' if v < 0 else v
+        s['mode'] = MODES.get(h.mode, str(h.mode))
+        alive, fault = h.imu_alive & 0xFF, h.imu_fault & 0xFF
+        s['imus_answering'] = bin(alive).count('1')
+        s['imus_excluded'] = ' '.join(str(i) for i in range(8) if fault >> i & 1) or 'none'
+        s['zupt_updates'] = n(h.zupt_updates)
+        s['zaru_updates'] = n(h.zaru_updates)
+        s['heading_fixes'] = n(h.heading_updates)
+        s['heading_fixes_rejected'] = n(h.heading_rejected_gate)
+        if h.heading_updates < 0:
+            s['last_heading_fix_age_s'] = 'n/a'
+        elif h.last_heading_update_us < 0:
+            s['last_heading_fix_age_s'] = 'none yet'
+        else:
+            s['last_heading_fix_age_s'] = round((h.t_us - h.last_heading_update_us) * 1e-6, 1)
+        return s
+
+    def status_line(self):
+        """One line for the window: the heading's health first, it is what drifts."""
+        s = self.summary()
+        parts = ['%.1f m, %d steps' % (s['distance_m'], s['step_count'])]
+        if 'heading_sigma_deg' in s:
+            parts.append('heading σ %.1f°' % s['heading_sigma_deg'])
+        if 'heading_fixes' in s:
+            age = s['last_heading_fix_age_s']
+            parts.append('heading fixes %s (last %s)' % (
+                s['heading_fixes'], age if isinstance(age, str) else '%.0f s ago' % age))
+            parts.append('IMUs %d answering, excluded: %s' % (s['imus_answering'], s['imus_excluded']))
+        parts.append('%d malformed, %d foreign' % (s['malformed_messages'], s['foreign_messages']))
+        return ' | '.join(parts)
 
     def draw(self, fig):
         fig.clear()
@@ -127,9 +182,11 @@ class Monitor:
         ax_flags.set_ylabel('flags')
         ax_flags.set_xlabel('t [s]')
         ax_flags.legend(loc='upper right', fontsize='small')
-        s = self.summary()
-        fig.suptitle('insole monitor: %.1f m, %d steps, %d malformed, %d foreign' % (
-            s['distance_m'], s['step_count'], s['malformed_messages'], s['foreign_messages']))
+        if self.yaw_sigma:
+            ax_sig = ax_yaw.twinx()
+            ax_sig.plot([r[0] for r in self.yaw_sigma], [r[1] for r in self.yaw_sigma], 'r', lw=0.8)
+            ax_sig.set_ylabel('heading σ [deg]', color='r')
+        fig.suptitle('insole monitor: ' + self.status_line(), fontsize='medium')
 
 
 def main(argv=None):
@@ -181,9 +238,9 @@ def main(argv=None):
         with open(a.summary, 'w') as f:
             f.write(text)
     s = mon.summary()
-    print('monitor: %d pose, %d detector, %d malformed, %d foreign messages over %.1f s' % (
-        s['pose_messages'], s['detector_messages'], s['malformed_messages'], s['foreign_messages'],
-        s['time_span_s']), file=sys.stderr)
+    print('monitor: %d pose, %d detector, %d health, %d malformed, %d foreign messages over %.1f s' % (
+        s['pose_messages'], s['detector_messages'], s['health_messages'], s['malformed_messages'],
+        s['foreign_messages'], s['time_span_s']), file=sys.stderr)
     return 0
 
 
