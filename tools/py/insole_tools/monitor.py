@@ -166,7 +166,9 @@ class Monitor:
             t = [r[0] for r in p]
             ax_xy.plot([r[2] for r in p], [r[1] for r in p], lw=1)
             ax_xy.plot([p[-1][2]], [p[-1][1]], 'o')
-            ax_yaw.plot(t, [math.degrees(r[4]) for r in p], lw=1)
+            # dots, not a line: a heading near +-180 deg would otherwise draw a bar of wrap jumps
+            ax_yaw.plot(t, [math.degrees(r[4]) for r in p], '.', ms=1.5)
+            ax_yaw.set_ylim(-185, 185)
             ax_flags.step(t, [r[5] for r in p], where='post', label='stance')
             ax_flags.step(t, [1.1 * r[6] for r in p], where='post', label='qsf')
         if self.detector:
@@ -186,6 +188,7 @@ class Monitor:
             ax_sig = ax_yaw.twinx()
             ax_sig.plot([r[0] for r in self.yaw_sigma], [r[1] for r in self.yaw_sigma], 'r', lw=0.8)
             ax_sig.set_ylabel('heading σ [deg]', color='r')
+            ax_sig.set_ylim(bottom=0)
         fig.suptitle('insole monitor: ' + self.status_line(), fontsize='medium')
 
 
