@@ -216,22 +216,39 @@ bool finite(const recording::TrajectoryRow& r) {
     return ok(r.pos_m) && ok(r.vel_m_s) && ok(r.euler_rad);
 }
 
+// An optional side output: nothing when the path is empty, else the file with its header line.
+class OptionalCsv {
+public:
+    OptionalCsv(const std::string& path, const char* what, const char* header) : path_(path) {
+        if (path.empty()) return;
+        f_ = std::fopen(path.c_str(), "w");
+        if (!f_) throw std::runtime_error(path + ": cannot write the " + what);
+        std::fprintf(f_, "%s\n", header);
+    }
+    ~OptionalCsv() {
+        if (f_) std::fclose(f_);
+    }
+    OptionalCsv(const OptionalCsv&) = delete;
+    OptionalCsv& operator=(const OptionalCsv&) = delete;
+    void close() {
+        if (f_ && std::fclose(f_) != 0) {
+            f_ = nullptr;
+            throw std::runtime_error(path_ + ": write failed");
+        }
+        f_ = nullptr;
+    }
+
+protected:
+    std::string path_;
+    std::FILE* f_ = nullptr;
+};
+
 // --detector-csv: one row per stance with magnetic data (the plots of tools/plots read it).
-class DetectorCsv {
+class DetectorCsv : public OptionalCsv {
 public:
     static constexpr const char* kHeader =
         "t,x,y,valid,psi_mag,psi_gyro,psi_ins,incl,mag_ut,glrt,qsf,iqsf,proposed,applied,innovation";
-    explicit DetectorCsv(const std::string& path) : path_(path) {
-        if (path.empty()) return;
-        f_ = std::fopen(path.c_str(), "w");
-        if (!f_) throw std::runtime_error(path + ": cannot write the detector CSV");
-        std::fprintf(f_, "%s\n", kHeader);
-    }
-    ~DetectorCsv() {
-        if (f_) std::fclose(f_);
-    }
-    DetectorCsv(const DetectorCsv&) = delete;
-    DetectorCsv& operator=(const DetectorCsv&) = delete;
+    explicit DetectorCsv(const std::string& path) : OptionalCsv(path, "detector CSV", kHeader) {}
     template <typename S> void on_output(const nav::NavOutput<S>& o) {
         if (!f_ || !o.mag_event) return;
         const auto d = [](S v) { return static_cast<double>(v); };
@@ -242,36 +259,18 @@ public:
                      d(o.heading_innovation));
         ++rows_;
     }
-    void close() {
-        if (f_ && std::fclose(f_) != 0) {
-            f_ = nullptr;
-            throw std::runtime_error(path_ + ": write failed");
-        }
-        f_ = nullptr;
-    }
     std::uint64_t rows() const { return rows_; }
 
 private:
-    std::string path_;
-    std::FILE* f_ = nullptr;
     std::uint64_t rows_ = 0;
 };
 
 // --steps-csv: one row per step event, with the height aid's class (the measurement of
 // docs/results.md#height-aid).
-class StepsCsv {
+class StepsCsv : public OptionalCsv {
 public:
-    explicit StepsCsv(const std::string& path) : path_(path) {
-        if (path.empty()) return;
-        f_ = std::fopen(path.c_str(), "w");
-        if (!f_) throw std::runtime_error(path + ": cannot write the steps CSV");
-        std::fprintf(f_, "t,index,dx,dy,dz,run,rise,sigma_dz,kind,floor,floor_conf\n");
-    }
-    ~StepsCsv() {
-        if (f_) std::fclose(f_);
-    }
-    StepsCsv(const StepsCsv&) = delete;
-    StepsCsv& operator=(const StepsCsv&) = delete;
+    explicit StepsCsv(const std::string& path)
+        : OptionalCsv(path, "steps CSV", "t,index,dx,dy,dz,run,rise,sigma_dz,kind,floor,floor_conf") {}
     template <typename S> void on_output(const nav::NavOutput<S>& o) {
         if (!f_ || !o.step_event) return;
         const auto d = [](S v) { return static_cast<double>(v); };
@@ -281,17 +280,6 @@ public:
                      d(e.dp.x()), d(e.dp.y()), d(e.dp.z()), std::hypot(d(e.dp.x()), d(e.dp.y())), d(e.rise),
                      var > 0.0 ? std::sqrt(var) : 0.0, static_cast<unsigned>(e.kind), o.floor, d(o.floor_confidence));
     }
-    void close() {
-        if (f_ && std::fclose(f_) != 0) {
-            f_ = nullptr;
-            throw std::runtime_error(path_ + ": write failed");
-        }
-        f_ = nullptr;
-    }
-
-private:
-    std::string path_;
-    std::FILE* f_ = nullptr;
 };
 
 template <typename S>

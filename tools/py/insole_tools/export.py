@@ -64,7 +64,10 @@ def load_site(path):
 
 
 def ned_to_geodetic(site, n, e, d):
-    """Local NED (m, site frame) -> (lon, lat, alt) in degrees / m on the tangent plane at the site."""
+    """Local NED (m, site frame) -> (lon, lat, alt) in degrees / m on the tangent plane at the site
+    (`site`: lat, lon in degrees, alt_m, north_deg the site frame's rotation from north), with the
+    meridian and prime vertical radii of curvature at the site's height (within a few cm over a
+    site of a few hundred m). tools/monitor's exports use it too."""
     a = math.radians(site['north_deg'])
     north = n * math.cos(a) - e * math.sin(a)
     east = n * math.sin(a) + e * math.cos(a)
@@ -72,9 +75,10 @@ def ned_to_geodetic(site, n, e, d):
     s = math.sin(lat0)
     rn = EARTH_R / math.sqrt(1.0 - E2 * s * s)           # prime vertical radius
     rm = rn * (1.0 - E2) / (1.0 - E2 * s * s)            # meridian radius
-    lat = site['lat'] + math.degrees(north / rm)
-    lon = site['lon'] + math.degrees(east / (rn * math.cos(lat0)))
-    return lon, lat, site['alt_m'] - d
+    h0 = site['alt_m']
+    lat = site['lat'] + math.degrees(north / (rm + h0))
+    lon = site['lon'] + math.degrees(east / ((rn + h0) * math.cos(lat0)))
+    return lon, lat, h0 - d
 
 
 def read_tracks(path, types):

@@ -15,10 +15,10 @@ import sys
 import numpy as np
 
 from . import csvio
+from .export import ned_to_geodetic
 from .monitor import LETTER_OF_FOOT, Monitor, fail, schedule_exit, write_layout, write_summary
 
 TICK_S = 0.5        # alert evaluation period of the replay, log time
-WGS84_A, WGS84_E2 = 6378137.0, 6.69437999014e-3
 
 
 def add_options(ap):
@@ -104,7 +104,8 @@ def parse_track(text, mon):
 
 
 def read_site(path):
-    """(lat_rad, lon_rad, alt_m) from the site file's "origin", or None without one."""
+    """The site's origin as export.ned_to_geodetic takes it (lat, lon in degrees, alt_m, north_deg
+    0) from the site file's "origin", or None without one."""
     if not path:
         return None
     try:
@@ -123,18 +124,7 @@ def read_site(path):
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not (math.isfinite(v) and lo <= v <= hi):
             fail('%s: field origin.%s: expected a number in [%g, %g], got %r' % (path, k, lo, hi, v))
         vals.append(v)
-    return math.radians(vals[0]), math.radians(vals[1]), float(vals[2])
-
-
-def ned_to_geodetic(origin, n, e, d):
-    """Local tangent plane at the origin to WGS84 (lon_deg, lat_deg, alt_m): the meridian and prime
-    vertical radii of curvature at the origin (within a few cm over a site of a few hundred m)."""
-    lat0, lon0, h0 = origin
-    s = math.sin(lat0)
-    rn = WGS84_A / math.sqrt(1 - WGS84_E2 * s * s)
-    rm = rn * (1 - WGS84_E2) / (1 - WGS84_E2 * s * s)
-    h = h0 - d
-    return (math.degrees(lon0 + e / ((rn + h0) * math.cos(lat0))), math.degrees(lat0 + n / (rm + h0)), h)
+    return {'lat': float(vals[0]), 'lon': float(vals[1]), 'alt_m': float(vals[2]), 'north_deg': 0.0}
 
 
 def export_tracks(mon, smoothed):

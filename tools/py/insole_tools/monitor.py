@@ -31,7 +31,6 @@ POSE, DETECTOR, HEALTH, STEP, ALERT = 'INSOLE_POSE', 'INSOLE_DETECTOR', 'INSOLE_
 BASES = (POSE, DETECTOR, HEALTH, STEP)  # protocol/channels.hpp
 YAW_VAR = 2  # attitude z in pose_t.cov_diag (firmware/nav/include/insole/nav/state_layout.hpp)
 MODES = {0: 'aligning', 1: 'navigating'}
-FOOT_OF_LETTER = {'L': 1, 'R': 2, 'U': 0}
 LETTER_OF_FOOT = {1: 'L', 2: 'R', 0: 'U'}
 BANNER_RED = (0.8, 0.0, 0.0)       # the alert banner (no wearer colour is this)
 BANNER_CALM = (0.85, 0.92, 0.85)
@@ -49,17 +48,14 @@ def fail(msg, code=2):
 
 
 def parse_channel(channel):
-    """'INSOLE_POSE/7/L' -> ('INSOLE_POSE', 7, 1); 'INSOLE_POSE' -> ('INSOLE_POSE', None, None);
-    None when the base is not ours or the suffix is not /<1..65535>/<L|R|U>."""
-    base, sep, rest = channel.partition('/')
-    if base not in BASES:
+    """lcmtypes.parse_channel for our bases: 'INSOLE_POSE/7/L' -> ('INSOLE_POSE', 7, 1),
+    'INSOLE_POSE' -> ('INSOLE_POSE', 0, 0); None when the base is not ours or the suffix breaks the
+    convention (docs/protocol.md#identity)."""
+    try:
+        parsed = lcmtypes.parse_channel(channel)
+    except ValueError:
         return None
-    if not sep:
-        return base, None, None
-    wid, sep, foot = rest.partition('/')
-    if not (sep and wid.isdigit() and 0 < int(wid) <= 65535 and foot in FOOT_OF_LETTER):
-        return None
-    return base, int(wid), FOOT_OF_LETTER[foot]
+    return parsed if parsed[0] in BASES else None
 
 
 class FastPose:
@@ -95,17 +91,17 @@ def decode_pose(data, fingerprint):
 
 
 class Decoder:
-    """The current generated type of each channel base, then its v1 layout."""
+    """lcmtypes.decode (the current type, then its v1 layout), with pose_t in one unpack."""
+
+    TYPE_OF = {POSE: 'pose_t', STEP: 'step_t', HEALTH: 'health_t', DETECTOR: 'detector_t'}
 
     def __init__(self):
         try:
-            t = lcmtypes.load()
+            self.t = lcmtypes.load()
         except lcmtypes.LcmTypesError as e:
             fail(str(e))
-        self.types = {POSE: (t.pose_t, t.pose_v1_t), STEP: (t.step_t, t.step_v1_t),
-                      HEALTH: (t.health_t, t.health_v1_t), DETECTOR: (t.detector_t, None)}
-        self.alert_t = t.alert_t
-        self.pose_fingerprint = t.pose_t._get_packed_fingerprint()
+        self.alert_t = self.t.alert_t
+        self.pose_fingerprint = self.t.pose_t._get_packed_fingerprint()
 
     def decode(self, base, data):
         """(message, is_current_type); ValueError when neither layout decodes it."""
@@ -114,16 +110,11 @@ class Decoder:
                 return decode_pose(data, self.pose_fingerprint), True
             except ValueError:
                 pass  # the generated decoders say what it is (a v1 pose) or that it is not one
-        cur, old = self.types[base]
         try:
-            return cur.decode(data), True
-        except Exception:  # noqa: BLE001 - fingerprint mismatch or truncation
-            if old is None:
-                raise ValueError('does not decode as %s' % cur.__name__) from None
-        try:
-            return old.decode(data), False
-        except Exception:  # noqa: BLE001
-            raise ValueError('decodes neither as %s nor as %s' % (cur.__name__, old.__name__)) from None
+            m, version = lcmtypes.decode(self.TYPE_OF[base], data, self.t)
+        except Exception as e:  # noqa: BLE001 - fingerprint mismatch or truncation
+            raise ValueError(str(e)) from None
+        return m, version == 2
 
 
 class Track:

@@ -292,26 +292,7 @@ public:
     // S = P_pp + diag(sigma^2) (chi2 with 3 degrees of freedom: 11.34 is 99 %); <= 0: no gate.
     UpdateStatus position_fix(const Vec3<S>& p_measured, const Vec3<S>& p_est, const Vec3<S>& sigma, S gate_chi2,
                               VecN<S>& dx) {
-        if (outside_write_) symmetrize();
-        const int r = State::pos.idx;
-        const Vec3<S> var = sigma.cwiseProduct(sigma);
-        Mat3<S> Sm = P_.template block<3, 3>(r, r);
-        Sm.diagonal() += var;
-        Cholesky3 L;
-        if (!L.factor(Sm)) {
-            ++counters_.rejected_singular;
-            return UpdateStatus::RejectedSingular;
-        }
-        const Vec3<S> z = p_measured - p_est;
-        const Vec3<S> Lz = L.forward(z);
-        if (gate_chi2 > S(0) && !(Lz.squaredNorm() <= gate_chi2)) return UpdateStatus::RejectedGate;
-        Eigen::Matrix<S, 3, State::size> W;
-        for (int j = 0; j < State::size; ++j) W.col(j) = L.forward(Vec3<S>(P_(r, j), P_(r + 1, j), P_(r + 2, j)));
-        Eigen::Matrix<S, 3, StepState::size> LX;
-        for (int j = 0; j < StepState::size; ++j) LX.col(j) = L.forward(Vec3<S>(X_(r, j), X_(r + 1, j), X_(r + 2, j)));
-        const UpdateStatus st = commit(W, Lz, LX, dx);
-        if (kEkfObserver && st == UpdateStatus::Applied && observer_) observer_->on_block_update(State::pos, z, var, dx);
-        return st;
+        return update_block3(State::pos, p_measured - p_est, sigma.cwiseProduct(sigma), dx, gate_chi2);
     }
 
     // Zero angular-rate update: a still foot's gyro reads its bias, w_m = b + n, so with the
@@ -435,9 +416,11 @@ private:
         for (int k = 0; k < 3; ++k) M(e + k, c) += B(k, 0) * g0 + B(k, 1) * g1 + B(k, 2) * g2;
     }
 
-    // Direct measurement z = dx[b] + n of one 3-dof block, n ~ N(0, sigma^2 I): S = P_bb +
-    // diag(var) = L L^T, W = L^-1 (P's rows of the block), committed as a rank-3 downdate.
-    UpdateStatus update_block3(StateBlock b, const Vec3<S>& z, const Vec3<S>& var, VecN<S>& dx) {
+    // Direct measurement z = dx[b] + n of one 3-dof block, n ~ N(0, diag(var)): S = P_bb +
+    // diag(var) = L L^T, W = L^-1 (P's rows of the block), committed as a rank-3 downdate. With
+    // gate_chi2 > 0 it is refused (RejectedGate, P untouched) when z^T S^-1 z = |Lz|^2 > gate_chi2.
+    UpdateStatus update_block3(StateBlock b, const Vec3<S>& z, const Vec3<S>& var, VecN<S>& dx,
+                               S gate_chi2 = S(0)) {
         if (outside_write_) symmetrize();
         const int r = b.idx;
         Mat3<S> Sm = P_.template block<3, 3>(r, r);
@@ -447,11 +430,12 @@ private:
             ++counters_.rejected_singular;
             return UpdateStatus::RejectedSingular;
         }
+        const Vec3<S> Lz = L.forward(z);
+        if (gate_chi2 > S(0) && !(Lz.squaredNorm() <= gate_chi2)) return UpdateStatus::RejectedGate;
         Eigen::Matrix<S, 3, State::size> W;
         for (int j = 0; j < State::size; ++j) {
             W.col(j) = L.forward(Vec3<S>(P_(r, j), P_(r + 1, j), P_(r + 2, j)));
         }
-        const Vec3<S> Lz = L.forward(z);
         Eigen::Matrix<S, 3, StepState::size> LX;
         for (int j = 0; j < StepState::size; ++j) {
             LX.col(j) = L.forward(Vec3<S>(X_(r, j), X_(r + 1, j), X_(r + 2, j)));
