@@ -92,6 +92,22 @@ def test_geojson_has_a_track_per_wearer_and_foot_anchored_at_the_site(log, tmp_p
     assert abs(math.radians(east[0] - SITE['lon']) * rn * math.cos(math.radians(SITE['lat'])) - 20.0) < 1e-3
 
 
+def test_the_monitors_site_file_anchors_the_export_the_same_way(log, tmp_path):
+    # One site file for tools/monitor --site and insole export --site: the "origin" object gives
+    # the same coordinates as the top-level fields.
+    outs = []
+    for name, content in (('top', SITE), ('origin', {'origin': {'lat_deg': SITE['lat'], 'lon_deg': SITE['lon'],
+                                                                'alt_m': SITE['alt_m']}, 'height': {'start_floor': 0}})):
+        site = tmp_path / (name + '.json')
+        site.write_text(json.dumps(content))
+        out = tmp_path / (name + '.geojson')
+        r = run(log, '--geojson', str(out), '--site', str(site))
+        assert r.returncode == 0, r.stderr
+        outs.append(json.loads(out.read_text())['features'])
+    assert outs[0] == outs[1]
+    assert outs[0][0]['geometry']['coordinates'][0][0] != 0.0  # in degrees, not local metres
+
+
 def test_without_a_site_the_coordinates_are_local_metres_and_say_so(log, tmp_path):
     out = str(tmp_path / 'local.geojson')
     r = run(log, '--geojson', out)
@@ -143,10 +159,13 @@ def test_bad_input_is_a_clear_error(log, tmp_path):
     bad = tmp_path / 'bad_site.json'
     bad.write_text('{"lat": 95, "lon": 1}')
     r = run(log, '--geojson', str(tmp_path / 'x.geojson'), '--site', str(bad))
-    assert r.returncode == 2 and '"lat" is 95' in r.stderr, r.stderr
+    assert r.returncode == 2 and 'field lat is 95' in r.stderr, r.stderr
     bad.write_text('{"lon": 1}')
     r = run(log, '--geojson', str(tmp_path / 'x.geojson'), '--site', str(bad))
-    assert r.returncode == 2 and '"lat" missing' in r.stderr, r.stderr
+    assert r.returncode == 2 and 'field lat missing' in r.stderr, r.stderr
+    bad.write_text('{"origin": {"lat_deg": 59.3, "lon_deg": "east"}}')
+    r = run(log, '--geojson', str(tmp_path / 'x.geojson'), '--site', str(bad))
+    assert r.returncode == 2 and "field origin.lon_deg is 'east'" in r.stderr and 'bad_site.json' in r.stderr, r.stderr
     r = run(str(tmp_path / 'none.lcmlog'), '--geojson', str(tmp_path / 'x.geojson'))
     assert r.returncode == 2 and 'no such file' in r.stderr, r.stderr
     r = run(log)

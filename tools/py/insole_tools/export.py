@@ -21,7 +21,9 @@ v1 layout) reads as wearer 0, foot unknown.
   lat/lon also foxglove.LocationFix on /insole/<id>/<L|R|U>/fix), so Foxglove opens the mission.
   Log times are the LCM event times.
 
-SITE.json: {"lat": deg, "lon": deg, "alt_m": m (optional, 0), "north_deg": deg (optional, 0:
+SITE.json: {"origin": {"lat_deg": deg, "lon_deg": deg, "alt_m": m, "north_deg": deg}} (the site
+file tools/monitor reads; or the same at top level as "lat", "lon", "alt_m", "north_deg"; alt_m and
+north_deg optional, 0:
   the site frame's north axis is true north; else its bearing clockwise from true north)}.
 """
 import argparse
@@ -42,23 +44,35 @@ class ExportError(Exception):
 
 
 def load_site(path):
+    """The site's origin from a site file, as ned_to_geodetic takes it: {lat, lon (degrees), alt_m,
+    north_deg}. One site file serves `insole export --site` and `tools/monitor --site`; it gives
+    the origin either as an object "origin": {"lat_deg", "lon_deg", "alt_m", "north_deg"} (the
+    latter two optional, 0) or as top-level "lat", "lon", "alt_m", "north_deg"."""
     try:
         with open(path) as f:
             site = json.load(f)
     except OSError as e:
-        raise ExportError('%s: cannot read: %s' % (path, e.strerror)) from None
+        raise ExportError('%s: cannot read: %s' % (path, e.strerror or e)) from None
     except json.JSONDecodeError as e:
         raise ExportError('%s: line %d: not JSON: %s' % (path, e.lineno, e.msg)) from None
     if not isinstance(site, dict):
-        raise ExportError('%s: expected a JSON object with "lat" and "lon"' % path)
+        raise ExportError('%s: expected a JSON object with "origin": {"lat_deg", "lon_deg"} or "lat", "lon"' % path)
+    if 'origin' in site:
+        obj, prefix, names = site['origin'], 'origin.', ('lat_deg', 'lon_deg', 'alt_m', 'north_deg')
+        if not isinstance(obj, dict):
+            raise ExportError('%s: field origin: expected an object {"lat_deg", "lon_deg"[, "alt_m", "north_deg"]}' % path)
+    else:
+        obj, prefix, names = site, '', ('lat', 'lon', 'alt_m', 'north_deg')
     out = {}
-    for key, lo, hi, default in (('lat', -90.0, 90.0, None), ('lon', -180.0, 180.0, None),
-                                 ('alt_m', -1000.0, 10000.0, 0.0), ('north_deg', -360.0, 360.0, 0.0)):
-        v = site.get(key, default)
+    for key, name, lo, hi, default in zip(('lat', 'lon', 'alt_m', 'north_deg'), names,
+                                          (-90.0, -180.0, -1000.0, -360.0), (90.0, 180.0, 10000.0, 360.0),
+                                          (None, None, 0.0, 0.0)):
+        v = obj.get(name, default)
         if v is None:
-            raise ExportError('%s: "%s" missing (a site needs "lat" and "lon" in degrees)' % (path, key))
+            raise ExportError('%s: field %s%s missing (a site origin needs %s%s and %s%s in degrees)'
+                              % (path, prefix, name, prefix, names[0], prefix, names[1]))
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
-            raise ExportError('%s: "%s" is %r: expected a number in [%g, %g]' % (path, key, v, lo, hi))
+            raise ExportError('%s: field %s%s is %r: expected a number in [%g, %g]' % (path, prefix, name, v, lo, hi))
         out[key] = float(v)
     return out
 
@@ -256,7 +270,7 @@ def main(argv=None):
     ap.add_argument('log', metavar='LOG', help='LCM event log with INSOLE_POSE messages')
     ap.add_argument('--geojson', metavar='OUT', help='write a GeoJSON FeatureCollection, a LineString per wearer and foot')
     ap.add_argument('--mcap', metavar='OUT', help='write an MCAP file with Foxglove schemas')
-    ap.add_argument('--site', metavar='SITE.json', help='site origin {"lat", "lon", "alt_m", "north_deg"}')
+    ap.add_argument('--site', metavar='SITE.json', help='site file: "origin": {"lat_deg", "lon_deg"[, "alt_m", "north_deg"]} (or top-level "lat", "lon", ...)')
     ap.add_argument('--geojson-hz', type=float, metavar='HZ', default=1.0, help='track points per second in the GeoJSON (default 1; 0 all)')
     ap.add_argument('--mcap-hz', type=float, metavar='HZ', default=10.0, help='poses per second and track in the MCAP (default 10; 0 all)')
     a = ap.parse_args(argv)

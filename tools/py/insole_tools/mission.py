@@ -7,7 +7,6 @@ one in black. --export-geojson / --export-csv write the smoothed track (else eve
 local ENU, or in WGS84 when --site gives the site's origin (docs/usage.md#monitor-replay).
 """
 import csv
-import json
 import math
 import os
 import sys
@@ -15,7 +14,7 @@ import sys
 import numpy as np
 
 from . import csvio
-from .export import ned_to_geodetic
+from .export import ExportError, load_site, ned_to_geodetic
 from .monitor import LETTER_OF_FOOT, Monitor, fail, schedule_exit, write_layout, write_summary
 
 TICK_S = 0.5        # alert evaluation period of the replay, log time
@@ -29,7 +28,7 @@ def add_options(ap):
     g.add_argument('--smoothed', metavar='CSV', help='the smoothed track (insole smooth -o) drawn beside the live one')
     g.add_argument('--smoothed-track', metavar='ID/FOOT',
                    help='the track the smoothed CSV belongs to, e.g. 7/L or 0/U (default: the busiest track)')
-    g.add_argument('--site', metavar='JSON', help='site file with "origin": {"lat_deg", "lon_deg"[, "alt_m"]} for the exports')
+    g.add_argument('--site', metavar='JSON', help='site file with "origin": {"lat_deg", "lon_deg"[, "alt_m", "north_deg"]} for the exports')
     g.add_argument('--export-geojson', metavar='FILE', help='write the smoothed (else live) tracks as GeoJSON')
     g.add_argument('--export-csv', metavar='FILE', help='write the smoothed (else live) tracks as CSV')
 
@@ -104,27 +103,14 @@ def parse_track(text, mon):
 
 
 def read_site(path):
-    """The site's origin as export.ned_to_geodetic takes it (lat, lon in degrees, alt_m, north_deg
-    0) from the site file's "origin", or None without one."""
+    """The site's origin as export.ned_to_geodetic takes it, from the site file (export.load_site:
+    the same file `insole export --site` reads), or None without one."""
     if not path:
         return None
     try:
-        with open(path) as f:
-            site = json.load(f)
-    except OSError as e:
-        fail('%s: cannot read: %s' % (path, e.strerror or e))
-    except ValueError as e:
-        fail('%s: not JSON: %s' % (path, e))
-    o = site.get('origin') if isinstance(site, dict) else None
-    if o is None:
-        fail('%s: no "origin" object (expected "origin": {"lat_deg": .., "lon_deg": .., "alt_m": ..})' % path)
-    vals = []
-    for k, lo, hi, req in (('lat_deg', -90, 90, True), ('lon_deg', -180, 180, True), ('alt_m', -500, 9000, False)):
-        v = o.get(k, None if req else 0.0)
-        if not isinstance(v, (int, float)) or isinstance(v, bool) or not (math.isfinite(v) and lo <= v <= hi):
-            fail('%s: field origin.%s: expected a number in [%g, %g], got %r' % (path, k, lo, hi, v))
-        vals.append(v)
-    return {'lat': float(vals[0]), 'lon': float(vals[1]), 'alt_m': float(vals[2]), 'north_deg': 0.0}
+        return load_site(path)
+    except ExportError as e:
+        fail(str(e))
 
 
 def export_tracks(mon, smoothed):
