@@ -13,7 +13,8 @@
 #                        none), so the host float build does the same operations in the same order
 #                        as the image; for insole_replay_ref, the QEMU replay's reference
 #   insole_nav_nomalloc  host: EIGEN_RUNTIME_NO_MALLOC and eigen_assert live, so Eigen's heap check
-#                        runs inside the navigator itself (test_replay_core)
+#                        runs inside the navigator itself (test_replay_core; not in a sanitizer
+#                        build, where ASan owns the heap)
 # The variants but insole_nav are EXCLUDE_FROM_ALL: built when a binary links them.
 
 add_library(insole_nav_headers INTERFACE)
@@ -67,6 +68,12 @@ function(insole_nav_variant name)
 endfunction()
 
 insole_nav_variant(insole_nav STRICT HOT)
+if(NOT CMAKE_CROSSCOMPILING)
+  # The host's magnetometer fits, compiled once here instead of in every tool and test that calls
+  # them (insole/nav/mag_calibration.hpp); the other variants' binaries do not call them.
+  target_sources(insole_nav PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/mag_fits.cpp)
+  target_compile_definitions(insole_nav PUBLIC INSOLE_NAV_EXTERN_FITS)
+endif()
 if(CMAKE_CROSSCOMPILING)
   insole_nav_variant(insole_nav_profiled HOT EXCLUDE_FROM_ALL DEFINITIONS INSOLE_NAV_PROFILE=1)
 else()

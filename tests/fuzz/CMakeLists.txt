@@ -63,13 +63,17 @@ foreach(t IN LISTS _fuzz_targets)
     message(FATAL_ERROR "tests/fuzz/targets.txt names '${t}': set _libs_${t} in tests/fuzz/CMakeLists.txt")
   endif()
   set(_src ${_fuzz_dir}/targets/fuzz_${t}.cpp)
-  # Regression replay with the normal compiler and flags.
-  add_executable(fuzz_regress_${t} ${_fuzz_dir}/regress_main.cpp ${_src})
-  target_include_directories(fuzz_regress_${t} PRIVATE ${_fuzz_dir}/targets ${_incs_${t}})
-  target_link_libraries(fuzz_regress_${t} PRIVATE ${_libs_${t}} nlohmann_json::nlohmann_json insole_warnings)
-  add_test(NAME fuzz_regress_${t}
-           COMMAND fuzz_regress_${t} ${_fuzz_dir}/regressions/${t} ${_fuzz_dir}/seeds/${t})
-  set_tests_properties(fuzz_regress_${t} PROPERTIES LABELS "unit;fuzz-regression" TIMEOUT 120)
+  # Regression replay with the normal compiler and flags. Not in a sanitizer build: the fuzz
+  # preset's smoke run replays the same seeds and regressions under ASan + UBSan first (below),
+  # and compiling every target again under the host-asan preset cost that stage three minutes.
+  if(NOT INSOLE_SANITIZE)
+    add_executable(fuzz_regress_${t} ${_fuzz_dir}/regress_main.cpp ${_src})
+    target_include_directories(fuzz_regress_${t} PRIVATE ${_fuzz_dir}/targets ${_incs_${t}})
+    target_link_libraries(fuzz_regress_${t} PRIVATE ${_libs_${t}} nlohmann_json::nlohmann_json insole_warnings)
+    add_test(NAME fuzz_regress_${t}
+             COMMAND fuzz_regress_${t} ${_fuzz_dir}/regressions/${t} ${_fuzz_dir}/seeds/${t})
+    set_tests_properties(fuzz_regress_${t} PROPERTIES LABELS "unit;fuzz-regression" TIMEOUT 120)
+  endif()
 
   if(INSOLE_FUZZ)
     add_executable(fuzz_${t} ${_src})
@@ -78,13 +82,14 @@ foreach(t IN LISTS _fuzz_targets)
     target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined)
     add_dependencies(fuzz_all fuzz_${t})
-    # Smoke run: the committed seeds plus 20000 mutations, new inputs in a scratch corpus emptied
+    # Smoke run: the committed seeds and regressions plus 20000 mutations, new inputs in a scratch corpus emptied
     # first (the long-running corpus under build/fuzz/corpus is tools/fuzz's); fails on a crash or
     # a sanitizer report (smoke.cmake). 20000, not 2000: a planted one-byte bug (byte 10 == 0xEE
     # in can_frame, in no seed) took libFuzzer 4564 executions to reach with -seed=1 (1165-14366
     # over seeds 1-4), and 20000 of each of the 8 targets take ~11 s one after the other.
     add_test(NAME fuzz_smoke_${t}
              COMMAND ${CMAKE_COMMAND} -DFUZZER=$<TARGET_FILE:fuzz_${t}> -DSEEDS=${_fuzz_dir}/seeds/${t}
+                     -DREGRESSIONS=${_fuzz_dir}/regressions/${t}
                      -DSCRATCH=${CMAKE_CURRENT_BINARY_DIR}/smoke/${t} -DMAX_LEN=${_max_len_${t}} -DRUNS=20000
                      -P ${_fuzz_dir}/smoke.cmake)
     set_tests_properties(fuzz_smoke_${t} PROPERTIES LABELS fuzz TIMEOUT 60)
@@ -115,6 +120,8 @@ endforeach()
 
 # Writes the binary seeds (recording, replay_record) that tests/fuzz/seeds holds; run by hand:
 #   build/host/bin/fuzz_make_seeds tests/fuzz/seeds
-add_executable(fuzz_make_seeds ${_fuzz_dir}/make_seeds.cpp)
-target_link_libraries(fuzz_make_seeds PRIVATE insole_recording insole_world insole_config_json insole_protocol
-  nlohmann_json::nlohmann_json insole_warnings)
+if(NOT INSOLE_SANITIZE)
+  add_executable(fuzz_make_seeds ${_fuzz_dir}/make_seeds.cpp)
+  target_link_libraries(fuzz_make_seeds PRIVATE insole_recording insole_world insole_config_json insole_protocol
+    nlohmann_json::nlohmann_json insole_warnings)
+endif()

@@ -117,3 +117,13 @@ set_tests_properties(py_test_crew_sim PROPERTIES LABELS unit TIMEOUT 900
 # The crew bus across two network namespaces (40 wearers x 2 feet, 10 minutes at real time, loss
 # per wearer) is a benchmark, not a ctest (about 35 minutes): tests/tools/crew_load.py, with its
 # command in docs/results.md#crew-load.
+
+# The suites that run no compiled code of ours (the monitor, the plots, the docs and CLI-grammar
+# checks, the CSV and statistics helpers) get the label pyonly as well: the sanitizer preset
+# leaves them out (tools/test), since nothing of theirs is instrumented there.
+foreach(_t monitor monitor_alerts monitor_crew monitor_window monitor_latency gait_stats plots field_stats
+        csvio nav_function_length cli_grammar)
+  if(TEST py_test_${_t})
+    set_property(TEST py_test_${_t} APPEND PROPERTY LABELS pyonly)
+  endif()
+endforeach()

@@ -17,10 +17,18 @@ gtest_discover_tests(test_nav_core PROPERTIES LABELS unit)
 
 if(TARGET insole_synth)
   # The core variant compiled with EIGEN_RUNTIME_NO_MALLOC and eigen_assert live (-UNDEBUG), so
-  # Eigen's heap check runs inside the navigator itself, not only in the test's own code.
+  # Eigen's heap check runs inside the navigator itself, not only in the test's own code. The
+  # sanitizer build links the product's variant instead: ASan owns operator new there, so neither
+  # heap check could run, and a third compile of the core under ASan cost two minutes of the
+  # sanitizer stage; the replays still run there for memory errors.
+  if(INSOLE_SANITIZE)
+    set(_replay_core_nav insole_nav)
+  else()
+    set(_replay_core_nav insole_nav_nomalloc)
+  endif()
   add_executable(test_replay_core test_replay_core.cpp)
   target_include_directories(test_replay_core PRIVATE ${PROJECT_SOURCE_DIR}/sim/app)
-  target_link_libraries(test_replay_core PRIVATE insole_nav_nomalloc insole_synth Eigen3::Eigen insole_warnings
+  target_link_libraries(test_replay_core PRIVATE ${_replay_core_nav} insole_synth Eigen3::Eigen insole_warnings
     GTest::gtest_main)
   gtest_discover_tests(test_replay_core PROPERTIES LABELS unit)
 endif()
@@ -109,7 +117,9 @@ if(TARGET insole_mpu9250_emul)
   endif()
 endif()
 
-# Magnetic heading aid end to end on the simulator (calibration walk, short office run).
+# Magnetic heading aid end to end on the simulator (calibration walk, short office run). Label
+# long as well: minutes of simulated walking through the whole CLI, which the sanitizer preset
+# leaves out (tools/test) like the other long replays of the same code.
 if(TARGET insole)
   if(NOT INSOLE_PYTHON)
     set(INSOLE_PYTHON ${PROJECT_SOURCE_DIR}/build/venv/bin/python)
@@ -118,13 +128,13 @@ if(TARGET insole)
   add_test(NAME mag_clean_field_heading
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_clean_field.sh $<TARGET_FILE:insole> ${PROJECT_SOURCE_DIR}
       ${INSOLE_PYTHON} ${CMAKE_CURRENT_BINARY_DIR}/mag_clean_field)
-  set_tests_properties(mag_clean_field_heading PROPERTIES LABELS unit TIMEOUT 300)
+  set_tests_properties(mag_clean_field_heading PROPERTIES LABELS "unit;long" TIMEOUT 300)
   add_test(NAME mag_sim_calibration_and_office
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_sim.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/mag_sim)
-  set_tests_properties(mag_sim_calibration_and_office PROPERTIES LABELS unit TIMEOUT 300)
+  set_tests_properties(mag_sim_calibration_and_office PROPERTIES LABELS "unit;long" TIMEOUT 300)
   add_test(NAME mag_roc_mall_short
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_roc.sh $<TARGET_FILE:insole> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mag_roc)
-  set_tests_properties(mag_roc_mall_short PROPERTIES LABELS unit TIMEOUT 300)
+  set_tests_properties(mag_roc_mall_short PROPERTIES LABELS "unit;long" TIMEOUT 300)
   # valgrind memcheck of calibrate and replay (uninitialised reads): label memcheck, which the
   # sanitizer preset leaves out (valgrind cannot run an ASan binary).
   add_test(NAME memcheck_replay_and_calibrate

@@ -191,8 +191,11 @@ TEST(Ekf, DowndateUpdatesEqualExplicitJosephForm) {
         // A few predicts so X is no longer P G^T of the current P.
         for (int k = 0; k < 10; ++k) ekf.predict(random_rotation(rng), Vec3<double>(3 * u(rng), 3 * u(rng), -9.8), 0.0025);
         for (int kind = 0; kind < 2; ++kind) {
-            const MatN<double> P = ekf.P();
-            const StepCross<double> X = ekf.step_cross();
+            // The reference is computed in dynamic-size matrices only: a product of a fixed and a
+            // dynamic operand instantiates Eigen's product kernels once per shape pair, which made
+            // this unit the slowest of the tests to compile.
+            const Eigen::MatrixXd P = ekf.P();
+            const Eigen::MatrixXd X = ekf.step_cross();
             Eigen::MatrixXd H, R, z;
             VecN<double> dx;
             ErrorStateEkf<double> e = ekf;

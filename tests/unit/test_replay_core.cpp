@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 #include <vector>
@@ -77,14 +78,22 @@ TEST(ReplayCore, WholeReplayAllocatesNothingAfterConstruction) {
     nav::Navigator<float> nav(nav::NavConfig{}, p.rate_hz);
     nav::NavOutput<float> out;
     const long before = g_allocations.load();
+#if defined(EIGEN_RUNTIME_NO_MALLOC)
     Eigen::internal::set_is_malloc_allowed(false);  // Eigen asserts on any heap use
+#endif
     std::size_t accepted = 0;
     for (const auto& s : in) accepted += nav.process(s, out) ? 1u : 0u;
+#if defined(EIGEN_RUNTIME_NO_MALLOC)
     Eigen::internal::set_is_malloc_allowed(true);
+#endif
 #if defined(INSOLE_COUNT_ALLOCATIONS)
     EXPECT_EQ(g_allocations.load() - before, 0);
 #else
     (void)before;
+#endif
+#if !defined(EIGEN_RUNTIME_NO_MALLOC) && !defined(INSOLE_COUNT_ALLOCATIONS)
+    std::printf("no heap check in this build (the sanitizer build runs the replay for memory errors; "
+                "the heap checks run in the host build)\n");
 #endif
     EXPECT_EQ(accepted, in.size());
     EXPECT_TRUE(out.pos.allFinite());

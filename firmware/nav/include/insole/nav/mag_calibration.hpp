@@ -293,4 +293,13 @@ template <typename S> S heading_coverage_deg(const S* heading_rad, std::size_t n
     return S(360 - longest);
 }
 
+// The two least-squares fits in double are compiled once, in src/mag_fits.cpp of the host's
+// insole_nav (which defines INSOLE_NAV_EXTERN_FITS for everything that links it): Eigen's general
+// eigen-solver in fit_ellipse alone took a minute of compile time, and two minutes under the
+// sanitizers, in every unit that called it (docs/notes/house.md#compile-time).
+#if defined(INSOLE_NAV_EXTERN_FITS) && !defined(INSOLE_NAV_INSTANTIATE_FITS)
+extern template MagCalStatus fit_ellipse<double>(const Vec2<double>*, std::size_t, MagCalibration<double>&);
+extern template MagCalStatus fit_ellipsoid<double>(const Vec3<double>*, std::size_t, MagCalibration<double>&);
+#endif
+
 }  // namespace insole::nav
