@@ -26,7 +26,7 @@ endif()
 if(CMAKE_CROSSCOMPILING AND INSOLE_BOARD STREQUAL "stm32f405")
   add_library(insole_hal_stm32f4 STATIC
     stm32f4/src/gpio.cpp stm32f4/src/spi.cpp stm32f4/src/bxcan.cpp stm32f4/src/timer.cpp
-    stm32f4/src/iwdg.cpp)
+    stm32f4/src/iwdg.cpp stm32f4/src/flash.cpp)
   target_include_directories(insole_hal_stm32f4 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/stm32f4/include)
   target_link_libraries(insole_hal_stm32f4 PUBLIC insole_hal PRIVATE insole_warnings insole_hal_flags)
 endif()

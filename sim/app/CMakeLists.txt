@@ -41,6 +41,7 @@ add_executable(insole
   replay_driver.cpp
   cmd_live.cpp
   cmd_can2lcm.cpp
+  cmd_link.cpp
   # The board-to-host serial link (issue 8): record --serial, live --serial.
   serial_host.cpp
   cmd_record.cpp

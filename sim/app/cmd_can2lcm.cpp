@@ -7,6 +7,7 @@
 
 #include "hal/linux/socketcan.hpp"
 #include "insole/protocol/can.hpp"
+#include "insole/protocol/channels.hpp"
 #include "insole/protocol/candump.hpp"
 #include "insole/nav/angles.hpp"
 
@@ -18,6 +19,11 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+#include <variant>
+#include <vector>
 #include <thread>
 
 namespace insole::cli {
@@ -29,6 +35,14 @@ Bridge the insole CAN protocol (firmware/protocol/insole.dbc) to LCM:
   POSE_POS + POSE_ATT + POSE_VEL of one pose_seq -> INSOLE_POSE (pose_t)
   STEP                                         -> INSOLE_STEP   (step_t; cov, psi0, step frame 0: not on CAN)
   HEALTH (+ HEARTBEAT for mode)                -> INSOLE_HEALTH (health_t)
+  FLOOR                                        -> pose_t.floor / floor_confidence of the
+                                                  following poses (0 / 0 before the first)
+  IDENTITY                                     -> the node's wearer and foot: its channels
+Node ids (docs/protocol.md#can-node): each node's frames (bits 8..10 of the frame id) are bridged
+on their own, on that node's wearer's channels (INSOLE_POSE/<id>/<L|R|U>) from its
+INSOLE_IDENTITY frames; a node's messages wait (up to 2 s of its frames) for its first identity
+frame, then go out anonymous (bare channels). An older board (node 0, no identity frames: a log
+made before node ids) reads as before. --wearer/--foot override the identity of every node.
 pose_t resolution is the CAN one: position 0.01 m, velocity 0.001 m/s, roll/pitch/yaw 0.01 deg
 (yaw wrapped to [-180, 180) deg); the quaternion is rebuilt from roll/pitch/yaw; cov_diag holds
 sigma_h^2 / 2 in north and east (0.05 m steps of sigma_h) and NaN elsewhere; step_count and
@@ -49,17 +63,29 @@ constexpr double kDeg = nav::kPi / 180.0;
 volatile std::sig_atomic_t g_stop = 0;
 extern "C" void on_stop(int) { g_stop = 1; }
 
+// One node's frames -> its LCM messages, held until its identity is known.
 class Bridge {
 public:
-    explicit Bridge(LcmPublisher& pub) : pub_(pub) {}
+    static constexpr std::int64_t kWaitIdentityUs = 2'000'000;
 
-    void on_frame(const protocol::can::Frame& f, std::int64_t t_us) {
+    // fixed: the host's --wearer (never replaced by the node's frames).
+    Bridge(LcmPublisher& pub, const std::optional<protocol::WearerIdentity>& fixed) : pub_(pub) {
+        if (fixed) {
+            pub_.set_identity(*fixed);
+            fixed_ = true;
+            known_ = true;
+        }
+    }
+
+    void on_frame(const protocol::can::Decoded& d, std::int64_t t_us) {
         namespace can = protocol::can;
-        can::Decoded d;
-        const can::DecodeStatus st = decoder_.decode(f, d);
-        if (st != can::DecodeStatus::Ok) return;
         const double* v = d.values;
-        switch (f.id) {
+        if (!known_) {
+            if (first_us_ < 0) first_us_ = t_us;
+            if (t_us - first_us_ > kWaitIdentityUs) release();
+        }
+        if (d.message->id != can::kIdFloor && d.message->id != can::kIdIdentity) flush_pose();
+        switch (d.message->id) {
         case can::kIdPosePos:
             have_pos_ = true;
             have_att_ = false;
@@ -88,9 +114,37 @@ public:
             }
             for (int i = 0; i < 3; ++i) pose_.velocity[i] = v[can::pose_vel::vel_n + i];
             finish_pose(v[can::pose_vel::pos_sigma_h]);
-            pub_.publish_pose(pose_);
+            pending_pose_ = true;  // published with this epoch's FLOOR frame or at the next frame
             have_pos_ = have_att_ = false;
-            break;
+            return;
+        }
+        case can::kIdFloor:
+            floor_ = static_cast<std::int16_t>(v[can::floor_msg::floor]);
+            floor_confidence_ = static_cast<float>(v[can::floor_msg::floor_confidence]);
+            if (pending_pose_ && static_cast<int>(v[can::floor_msg::pose_seq]) == att_seq_) {
+                pose_.floor = floor_;
+                pose_.floor_confidence = floor_confidence_;
+            }
+            flush_pose();
+            return;
+        case can::kIdIdentity: {
+            flush_pose();
+            if (fixed_) break;
+            protocol::WearerIdentity w;
+            w.id = static_cast<std::uint16_t>(v[can::identity::wearer_id]);
+            if (!protocol::foot_from_code(static_cast<std::uint8_t>(v[can::identity::foot]), w.foot))
+                w.foot = protocol::Foot::Unknown;
+            const protocol::WearerIdentity& cur = pub_.identity();
+            if (!known_ || cur.id != w.id || cur.foot != w.foot) {
+                // The name is not on CAN: keep the one we had for the same id.
+                if (cur.id == w.id) protocol::set_name(w, cur.name, cur.name_length());
+                pub_.set_identity(w);
+                std::fprintf(stderr, "insole can2lcm: node %u is wearer %u foot %c: %s\n", static_cast<unsigned>(d.node),
+                             static_cast<unsigned>(w.id), protocol::foot_letter(w.foot),
+                             channel_for(protocol::channel::kPose, w).c_str());
+            }
+            release();
+            return;
         }
         case can::kIdStep: {
             insole::step_t s{};
@@ -100,7 +154,9 @@ public:
             s.dy = v[can::step::step_dy];
             s.dz = v[can::step::step_dz];
             s.dpsi = v[can::step::step_dpsi] * kDeg;
-            pub_.publish_step(s);
+            s.floor = floor_;
+            s.floor_confidence = floor_confidence_;
+            emit(s);
             break;
         }
         case can::kIdHealth: {
@@ -119,7 +175,7 @@ public:
             h.imu_fault = static_cast<std::int8_t>(static_cast<int>(v[can::health::imu_fault]));
             h.mode = mode_;
             mark_heading_aid_not_carried(h);
-            pub_.publish_health(h);
+            emit(h);
             break;
         }
         case can::kIdHeartbeat:
@@ -132,10 +188,36 @@ public:
         }
     }
 
-    const protocol::can::DecodeCounters& counters() const { return decoder_.counters(); }
     std::uint64_t incomplete() const { return incomplete_; }
+    // End of input: the last pose and whatever still waits for an identity go out.
+    void finish() {
+        flush_pose();
+        release();
+    }
 
 private:
+    void flush_pose() {
+        if (!pending_pose_) return;
+        pending_pose_ = false;
+        if (pose_.floor_confidence == 0.0f && floor_confidence_ != 0.0f) {  // no FLOOR in this epoch
+            pose_.floor = floor_;
+            pose_.floor_confidence = floor_confidence_;
+        }
+        emit(pose_);
+    }
+    template <typename M> void emit(const M& m) {
+        if (known_) publish(m);
+        else held_.emplace_back(m);
+    }
+    void publish(const insole::pose_t& m) { pub_.publish_pose(m); }
+    void publish(const insole::step_t& m) { pub_.publish_step(m); }
+    void publish(const insole::health_t& m) { pub_.publish_health(m); }
+    void release() {
+        known_ = true;
+        for (const auto& h : held_) std::visit([this](const auto& m) { publish(m); }, h);
+        held_.clear();
+    }
+
     void finish_pose(double sigma_h) {
         const double r = pose_.euler[0], p = pose_.euler[1], y = pose_.euler[2];
         const double cr = std::cos(r / 2), sr = std::sin(r / 2), cp = std::cos(p / 2), sp = std::sin(p / 2),
@@ -151,7 +233,11 @@ private:
     }
 
     LcmPublisher& pub_;
-    protocol::can::Decoder decoder_;
+    bool fixed_ = false, known_ = false, pending_pose_ = false;
+    std::int64_t first_us_ = -1;
+    std::vector<std::variant<insole::pose_t, insole::step_t, insole::health_t>> held_;
+    std::int16_t floor_ = 0;
+    float floor_confidence_ = 0.0f;
     insole::pose_t pose_{};
     bool have_pos_ = false, have_att_ = false;
     int att_seq_ = -1;
@@ -161,22 +247,63 @@ private:
     std::uint64_t incomplete_ = 0;
 };
 
-std::string counts_text(const Bridge& b) {
-    const auto& c = b.counters();
-    return std::to_string(c.ok) + " insole frames, " + std::to_string(c.unknown_id) + " unknown ids, " +
-           std::to_string(c.bad_dlc) + " bad length, " + std::to_string(c.rtr) + " remote, " +
-           std::to_string(b.incomplete()) + " incomplete pose epochs";
-}
+// Every node on the bus: a Bridge and a publisher each, on one LCM instance.
+class Bus {
+public:
+    Bus(const std::string& url, std::optional<protocol::WearerIdentity> fixed) : lcm_(open_lcm(url)), fixed_(fixed) {}
 
-int from_candump(const std::string& path, double speed, LcmPublisher& pub) {
+    void on_frame(const protocol::can::Frame& f, std::int64_t t_us) {
+        protocol::can::Decoded d;
+        if (decoder_.decode(f, d) != protocol::can::DecodeStatus::Ok) return;
+        if (d.message->id == protocol::can::kIdCommand) return;  // host commands: not republished
+        Node& n = nodes_[d.node];
+        if (!n.bridge) {
+            n.pub = std::make_unique<LcmPublisher>(*lcm_);
+            n.bridge = std::make_unique<Bridge>(*n.pub, fixed_);
+        }
+        n.bridge->on_frame(d, t_us);
+    }
+    void finish() {
+        for (auto& [id, n] : nodes_) n.bridge->finish();
+    }
+    std::string counts_text() const {
+        const auto& c = decoder_.counters();
+        std::uint64_t incomplete = 0;
+        for (const auto& [id, n] : nodes_) incomplete += n.bridge->incomplete();
+        return std::to_string(c.ok) + " insole frames from " + std::to_string(nodes_.size()) + " node(s), " +
+               std::to_string(c.unknown_id) + " unknown ids, " + std::to_string(c.bad_dlc) + " bad length, " +
+               std::to_string(c.rtr) + " remote, " + std::to_string(incomplete) + " incomplete pose epochs";
+    }
+    std::string summary() const {
+        std::string s;
+        for (const auto& [id, n] : nodes_) {
+            if (!s.empty()) s += "; ";
+            s += "node " + std::to_string(id) + " (" + channel_for(protocol::channel::kPose, n.pub->identity()) +
+                 "): " + n.pub->summary();
+        }
+        return s.empty() ? "nothing" : s;
+    }
+
+private:
+    struct Node {
+        std::unique_ptr<LcmPublisher> pub;
+        std::unique_ptr<Bridge> bridge;
+    };
+    std::unique_ptr<lcm::LCM> lcm_;
+    std::optional<protocol::WearerIdentity> fixed_;
+    protocol::can::Decoder decoder_;
+    std::map<std::uint8_t, Node> nodes_;
+};
+
+int from_candump(const std::string& path, double speed, Bus& bridge) {
     protocol::CandumpReader reader(path);
-    Bridge bridge(pub);
     Pacer pacer(speed);
     protocol::CandumpRecord rec;
     while (reader.next(rec)) {
         pacer.wait(rec.t_us);
         bridge.on_frame(rec.frame, rec.t_us);
     }
+    bridge.finish();
     for (const auto& issue : reader.issues())
         std::fprintf(stderr, "insole can2lcm: warning: %s:%zu: %s (line skipped)\n", path.c_str(), issue.line,
                      issue.message.c_str());
@@ -184,12 +311,12 @@ int from_candump(const std::string& path, double speed, LcmPublisher& pub) {
         std::fprintf(stderr, "insole can2lcm: warning: ... and %zu more malformed lines\n",
                      reader.malformed() - reader.issues().size());
     std::fprintf(stderr, "insole can2lcm: %s: %zu lines, %zu frames, %zu malformed lines; %s; published %s\n",
-                 path.c_str(), reader.lines(), reader.records(), reader.malformed(), counts_text(bridge).c_str(),
-                 pub.summary().c_str());
+                 path.c_str(), reader.lines(), reader.records(), reader.malformed(), bridge.counts_text().c_str(),
+                 bridge.summary().c_str());
     return reader.malformed() ? cli::kExitDamaged : cli::kExitOk;
 }
 
-int from_iface(const std::string& iface, double duration, LcmPublisher& pub) {
+int from_iface(const std::string& iface, double duration, Bus& bridge) {
     hal::linux_can::SocketCan bus;
     const hal::Status st = bus.open(iface.c_str());
     if (st != hal::Status::Ok) {
@@ -200,7 +327,6 @@ int from_iface(const std::string& iface, double duration, LcmPublisher& pub) {
                    "candump log with --candump FILE)";
         throw std::runtime_error("cannot open CAN interface '" + iface + "': " + why);
     }
-    Bridge bridge(pub);
     g_stop = 0;
     std::signal(SIGINT, on_stop);
     std::signal(SIGTERM, on_stop);
@@ -224,10 +350,11 @@ int from_iface(const std::string& iface, double duration, LcmPublisher& pub) {
         ++frames;
         bridge.on_frame(f, static_cast<std::int64_t>(hf.timestamp_us));
     }
+    bridge.finish();
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
     std::fprintf(stderr, "insole can2lcm: %s: %llu frames; %s; published %s\n", iface.c_str(),
-                 static_cast<unsigned long long>(frames), counts_text(bridge).c_str(), pub.summary().c_str());
+                 static_cast<unsigned long long>(frames), bridge.counts_text().c_str(), bridge.summary().c_str());
     return cli::kExitOk;
 }
 
@@ -250,10 +377,11 @@ int run_can2lcm(const Args& argv_in) {
     const double speed = parse_speed(args.value("--speed"), 1.0);
     const double duration = args.number("--duration", 0.0);
     if (duration < 0.0) throw cli::UsageError("--duration must be >= 0");
-    const protocol::WearerIdentity identity = identity_from_args(args);
-    LcmPublisher pub(args.value("--lcm").value_or(kDefaultLcmUrl));
-    pub.set_identity(identity);
-    return file ? from_candump(*file, speed, pub) : from_iface(*iface, duration, pub);
+    std::optional<protocol::WearerIdentity> fixed;
+    if (args.value("--wearer")) fixed = identity_from_args(args);
+    else identity_from_args(args);  // --foot without --wearer: refused there
+    Bus bus(args.value("--lcm").value_or(kDefaultLcmUrl), fixed);
+    return file ? from_candump(*file, speed, bus) : from_iface(*iface, duration, bus);
 }
 
 }  // namespace insole::cli

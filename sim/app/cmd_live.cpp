@@ -23,6 +23,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <chrono>
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <memory>
@@ -56,7 +57,9 @@ Messages that do not decode are counted and skipped. Ends after --duration secon
 With --serial the input is the board's serial link instead of LCM (docs/protocol.md#serial):
 the board streams raw frames, fused with --board (default insole_v1) and navigated here,
 or with --forward-pose its own pose / step / health records, republished as INSOLE_POSE /
-INSOLE_STEP / INSOLE_HEALTH (the board's pose carries no covariance: cov_diag is 0). An unplugged
+INSOLE_STEP / INSOLE_HEALTH (the board's pose carries no covariance: cov_diag is 0; it carries
+the floor and its confidence). With --forward-pose the board's own identity (set with `insole
+link set-identity`) picks the channels (INSOLE_POSE/<id>/<L|R|U>); --wearer/--foot override it. An unplugged
 device is reopened every 200 ms (--max-wait S gives up after S s; default: until Ctrl-C).
   --serial DEV     tty of the board; --baud N line rate (default 921600)
   --board NAME     board description for the fusion of raw frames (sim/boards, or a path)
@@ -200,15 +203,29 @@ private:
 // The board's own pose / step / health records, republished (conversion: BoardMessages).
 class PoseForwarder {
 public:
-    explicit PoseForwarder(LcmPublisher& pub) : pub_(pub) {}
+    // host_identity: --wearer was given, it overrides the board's own identity.
+    PoseForwarder(LcmPublisher& pub, bool host_identity) : pub_(pub), host_identity_(host_identity) {}
     void on_record(const sl::DecodedRecord& r, SerialHost& host) {
         const BoardMessage m = msgs_.convert(r, host);
         switch (m.kind) {
             case BoardMessage::Kind::Pose: pub_.publish_pose(m.pose); break;
             case BoardMessage::Kind::Step: pub_.publish_step(m.step); break;
             case BoardMessage::Kind::Health: pub_.publish_health(m.health); break;
+            case BoardMessage::Kind::Identity: adopt(m.identity); break;
             case BoardMessage::Kind::None: break;
         }
+    }
+    // The board's identity (its Identity records) sets the channels unless --wearer was given.
+    void adopt(const protocol::WearerIdentity& w) {
+        if (host_identity_) return;
+        const protocol::WearerIdentity& cur = pub_.identity();
+        if (cur.id == w.id && cur.foot == w.foot && cur.name_length() == w.name_length() &&
+            std::equal(w.name, w.name + w.name_length(), cur.name))
+            return;
+        pub_.set_identity(w);
+        std::fprintf(stderr, "insole live: the board says wearer %u '%s' foot %c: publishing on %s\n",
+                     static_cast<unsigned>(w.id), std::string(w.name, w.name_length()).c_str(),
+                     protocol::foot_letter(w.foot), channel_for(protocol::channel::kPose, w).c_str());
     }
     void summary(double wall_s, const SerialHost& host) const {
         const nav::NavOutput<double>& last = msgs_.last_pose();
@@ -222,6 +239,7 @@ public:
 
 private:
     LcmPublisher& pub_;
+    bool host_identity_;
     BoardMessages msgs_;
 };
 
@@ -239,7 +257,7 @@ int run_live_serial(const cli::ParsedArgs& args, Live& live, double duration) {
     if (so.max_wait_s < 0.0) throw cli::UsageError("--max-wait must be >= 0 (0: until Ctrl-C)");
     if (!forward) live.set_info(serial_recording_info(args.value("--board").value_or("insole_v1"), so));
     SerialHost host(so);
-    PoseForwarder fwd(live.publisher());
+    PoseForwarder fwd(live.publisher(), args.value("--wearer").has_value());
 
     g_stop = 0;
     std::signal(SIGINT, on_sigint);

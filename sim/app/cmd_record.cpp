@@ -132,6 +132,7 @@ int run_record(const Args& argv) {
                         store(rec, ch::kHealth, m.health.t_us, m.health, last_event_us, buf);
                         ++stored_health;
                         break;
+                    case BoardMessage::Kind::Identity:
                     case BoardMessage::Kind::None: break;
                 }
                 return;

@@ -28,6 +28,7 @@ int run_live(const Args& args);         // cmd_live.cpp
 int run_can2lcm(const Args& args);      // cmd_can2lcm.cpp
 int run_lcm_bench(const Args& args);    // replay_driver.cpp
 int run_record(const Args& args);       // cmd_record.cpp
+int run_link(const Args& args);         // cmd_link.cpp
 int run_soak(const Args& args);         // cmd_soak.cpp
 int run_crew_sim(const Args& args);     // cmd_crew_sim.cpp
 int run_export(const Args& args);       // cmd_export.cpp (runs tools/py/run export)

@@ -36,6 +36,7 @@ const Command kCommands[] = {
     {"can2lcm", insole::cli::run_can2lcm, "bridge the CAN stream (SocketCAN or candump log) to LCM pose/step/health"},
     {"lcm-bench", insole::cli::run_lcm_bench, "replay throughput with and without LCM publishing"},
     {"record", insole::cli::run_record, "capture the board's serial stream (raw frames) into a recording"},
+    {"link", insole::cli::run_link, "configure a board over its serial link: set-identity, show-identity"},
     {"soak", insole::cli::run_soak, "hours of simulated walking through the full pipeline, health checked"},
 };
 

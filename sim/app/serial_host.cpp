@@ -90,6 +90,44 @@ void SerialHost::send_command(sl::StreamMode m, bool broken_crc) {
         std::fprintf(stderr, "%s: %s: could not send the stream command\n", opt_.tool.c_str(), opt_.device.c_str());
 }
 
+void SerialHost::send_set_identity(const sl::SetIdentityRecord& r) {
+    std::uint8_t buf[sl::kMaxEncoded + 1];
+    buf[0] = 0;
+    identity_seq_ = cmd_seq_++;
+    const std::size_t n = 1 + sl::frame(sl::RecordType::SetIdentity, identity_seq_, r, buf + 1, sizeof(buf) - 1);
+    ++counts_.commands_sent;
+    if (!port_.write(buf, n, 200))
+        std::fprintf(stderr, "%s: %s: could not send the identity command\n", opt_.tool.c_str(), opt_.device.c_str());
+}
+
+bool SerialHost::set_identity(const sl::SetIdentityRecord& r, int timeout_ms, sl::IdentityRecord& reply,
+                              const volatile std::sig_atomic_t* stop) {
+    const Handler none = [](const sl::DecodedRecord&) {};
+    identity_answered_ = false;
+    const double t0 = now_s();
+    double last = -1e9;
+    while (!identity_answered_ && now_s() - t0 < timeout_ms * 1e-3 && !(stop && *stop)) {
+        if (now_s() - last > kCommandRetryS) {
+            identity_pending_ = true;
+            send_set_identity(r);
+            last = now_s();
+        }
+        if (!poll(50, none)) return false;
+    }
+    identity_pending_ = false;
+    if (identity_answered_) reply = counts_.last_identity;
+    return identity_answered_;
+}
+
+protocol::WearerIdentity wearer_from_record(const sl::IdentityRecord& r) {
+    protocol::WearerIdentity w;
+    w.id = r.fields.wearer_id;
+    if (!protocol::foot_from_code(r.fields.foot, w.foot)) w.foot = protocol::Foot::Unknown;
+    const std::size_t n = r.fields.name_length <= protocol::WearerIdentity::kMaxNameBytes ? r.fields.name_length : 0;
+    protocol::set_name(w, r.fields.name, n);
+    return w;
+}
+
 bool SerialHost::poll(int timeout_ms, const Handler& h) {
     if (!acked_ && now_s() - last_cmd_s_ > kCommandRetryS) {
         if (nak_probe_pending_) send_command(pending_mode_, true);
@@ -119,7 +157,20 @@ bool SerialHost::poll(int timeout_ms, const Handler& h) {
 void SerialHost::on_record(const sl::DecodedRecord& r, const Handler& h) {
     switch (static_cast<sl::RecordType>(r.type)) {
         case sl::RecordType::Raw: ++counts_.raw; break;
-        case sl::RecordType::Pose: ++counts_.pose; break;
+        case sl::RecordType::Pose:
+        case sl::RecordType::PoseFloor: ++counts_.pose; break;
+        case sl::RecordType::Identity: {
+            sl::IdentityRecord id;
+            if (!sl::decode(r.payload, r.size, id)) break;
+            ++counts_.identity;
+            counts_.last_identity = id;
+            counts_.have_identity = true;
+            if (identity_pending_ && id.command_seq == identity_seq_) {
+                identity_pending_ = false;
+                identity_answered_ = true;
+            }
+            break;
+        }
         case sl::RecordType::Step: ++counts_.step; break;
         case sl::RecordType::Health: {
             ++counts_.health;
@@ -152,7 +203,8 @@ void SerialHost::on_record(const sl::DecodedRecord& r, const Handler& h) {
             if (sl::decode(r.payload, r.size, counts_.last_loop)) counts_.have_loop = true;
             break;
         }
-        case sl::RecordType::Command: break;  // our own echo on a loopback: ignore
+        case sl::RecordType::Command:
+        case sl::RecordType::SetIdentity: break;  // our own echo on a loopback: ignore
     }
     h(r);
 }
@@ -220,9 +272,11 @@ std::string SerialHost::counters_text() const {
 
 BoardMessage BoardMessages::convert(const sl::DecodedRecord& r, SerialHost& host) {
     BoardMessage out;
-    if (r.type == static_cast<std::uint8_t>(sl::RecordType::Pose)) {
-        sl::PoseRecord p;
-        if (!sl::decode(r.payload, r.size, p)) return out;
+    if (r.type == static_cast<std::uint8_t>(sl::RecordType::Pose) ||
+        r.type == static_cast<std::uint8_t>(sl::RecordType::PoseFloor)) {
+        sl::PoseFloorRecord pf;  // reads both: an older board's Pose record has floor 0, confidence 0
+        if (!sl::decode(r.payload, r.size, pf)) return out;
+        const sl::PoseRecord& p = pf.pose;
         nav::NavOutput<double> o;
         o.t_us = host.board_time_us(p.t_us);
         for (int i = 0; i < 3; ++i) {
@@ -241,6 +295,8 @@ BoardMessage BoardMessages::convert(const sl::DecodedRecord& r, SerialHost& host
         o.qsf = p.flags & sl::kPoseQsf;
         o.mode = (p.flags & sl::kPoseNavigating) ? nav::NavMode::Navigating : nav::NavMode::Aligning;
         o.step_count = p.steps;
+        o.floor = pf.floor;
+        o.floor_confidence = static_cast<double>(sl::floor_confidence_value(pf.floor_confidence));
         last_ = o;
         ++poses_;
         out.kind = BoardMessage::Kind::Pose;
@@ -264,6 +320,11 @@ BoardMessage BoardMessages::convert(const sl::DecodedRecord& r, SerialHost& host
         out.kind = BoardMessage::Kind::Health;
         out.health = to_health_msg(host.board_time_us(h.t_us), c, last_.mode, h.imu_alive, 0);
         mark_heading_aid_not_carried(out.health);
+    } else if (r.type == static_cast<std::uint8_t>(sl::RecordType::Identity)) {
+        sl::IdentityRecord id;
+        if (!sl::decode(r.payload, r.size, id)) return out;
+        out.kind = BoardMessage::Kind::Identity;
+        out.identity = wearer_from_record(id);
     }
     return out;
 }

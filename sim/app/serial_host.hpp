@@ -5,6 +5,7 @@
 #pragma once
 
 #include "hal/linux/serial_port.hpp"
+#include "insole/protocol/board_link.hpp"
 #include "insole/protocol/serial_link.hpp"
 
 #include "insole/nav/types.hpp"
@@ -43,6 +44,9 @@ struct SerialCounts {
     bool have_health = false;
     sl::LoopRecord last_loop{};       // the heel board's frame loop counters
     bool have_loop = false;
+    std::uint64_t identity = 0;       // Identity records (replies and the board's 1 Hz ones)
+    sl::IdentityRecord last_identity{};  // the board's identity in force
+    bool have_identity = false;
 };
 
 class SerialHost {
@@ -60,6 +64,11 @@ public:
     // stream command until the board acknowledges it. False when the device went away: the
     // caller flushes what it has and calls connect() again.
     bool poll(int timeout_ms, const Handler& on_record);
+
+    // Sends SetIdentity (resent every 0.5 s) until the board answers it or timeout_ms passes;
+    // true with `reply` set when it answered (accepted or refused: reply.status says).
+    bool set_identity(const sl::SetIdentityRecord& r, int timeout_ms, sl::IdentityRecord& reply,
+                      const volatile std::sig_atomic_t* stop);
 
     // Asks the board to stop streaming (Off), waiting up to timeout_ms for the ack; records that
     // still arrive meanwhile go to on_record when given.
@@ -80,6 +89,7 @@ public:
 
 private:
     void send_command(sl::StreamMode m, bool broken_crc);
+    void send_set_identity(const sl::SetIdentityRecord& r);
     void on_record(const sl::DecodedRecord& r, const Handler& h);
 
     SerialOptions opt_;
@@ -89,6 +99,8 @@ private:
     std::string error_;
     std::uint16_t cmd_seq_ = 0, pending_seq_ = 0;
     sl::StreamMode pending_mode_ = sl::StreamMode::Raw;
+    std::uint16_t identity_seq_ = 0;
+    bool identity_pending_ = false, identity_answered_ = false;
     bool acked_ = false, nak_probe_pending_ = false;
     double last_cmd_s_ = -1e9;
     // Unwrapping of the 32-bit board clock and frame counter.
@@ -102,11 +114,12 @@ private:
 // (no covariance: the link does not carry it). Used by `insole live --forward-pose` to publish
 // them and by `insole record` to store them on INSOLE_POSE / INSOLE_STEP / INSOLE_HEALTH.
 struct BoardMessage {
-    enum class Kind { None, Pose, Step, Health };
+    enum class Kind { None, Pose, Step, Health, Identity };
     Kind kind = Kind::None;
     insole::pose_t pose{};
     insole::step_t step{};
     insole::health_t health{};
+    protocol::WearerIdentity identity{};  // Kind::Identity: the board's (id 0: not configured)
 };
 class BoardMessages {
 public:
@@ -133,5 +146,8 @@ insole::recording_info_t serial_recording_info(const std::string& board_name, co
 // "raw" | "pose" | "both" -> StreamMode; throws cli::UsageError otherwise.
 sl::StreamMode parse_stream_mode(const std::string& s);
 const char* stream_mode_name(sl::StreamMode m);
+
+// An Identity record -> the wearer identity it carries (a name that does not check is dropped).
+protocol::WearerIdentity wearer_from_record(const sl::IdentityRecord& r);
 
 }  // namespace insole::cli

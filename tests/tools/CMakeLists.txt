@@ -10,7 +10,8 @@ target_link_libraries(insole_can_testlog PRIVATE insole_protocol_host insole_war
 
 if(TARGET insole)
   add_executable(insole_link_tool link_tool.cpp)
-  target_link_libraries(insole_link_tool PRIVATE insole_protocol insole_recording insole_world util insole_warnings)
+  target_link_libraries(insole_link_tool PRIVATE insole_protocol insole_app_common insole_hal insole_recording
+    insole_world util insole_warnings)
 
   add_executable(insole_fixed_agree fixed_agree.cpp)
   target_include_directories(insole_fixed_agree PRIVATE ${PROJECT_SOURCE_DIR}/sim/app)

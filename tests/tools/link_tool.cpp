@@ -10,6 +10,16 @@
 //       Nth, the link cut in the middle of record K+1 (the pty closed), or unplugged after K
 //       records and plugged back (a new pty behind PATH) after S seconds. --end: a final health
 //       record flagged end-of-stream. Prints what it did on stderr, one "feed:" line per fact.
+//   board --link PATH --flash FILE [--seconds S] [--flash-ignore-writes]
+//       an emulated board's configuration side on a pty: the board's own BoardLink and config
+//       sector code (insole/app/config_store.hpp) over a host fake flash sector kept in FILE
+//       (blank when FILE does not exist; written back after every accepted identity). With the
+//       pose stream on it sends a PoseFloor record every 20 ms (floor (k / 50) % 3, so the floor
+//       changes every second) and health + identity every second. --flash-ignore-writes: the
+//       sector does not take writes (like QEMU's). Runs for S seconds of wall time (default 20).
+#include "hal/flash.hpp"
+#include "insole/app/config_store.hpp"
+#include "insole/protocol/board_link.hpp"
 #include "insole/protocol/raw_stream_file.hpp"
 #include "insole/protocol/serial_link.hpp"
 #include "insole/recording/recording.hpp"
@@ -44,7 +54,8 @@ namespace {
 
 struct Opts {
     std::vector<std::string> pos;
-    std::string out, link;
+    std::string out, link, flash;
+    bool flash_ignore_writes = false;
     double seconds = 0, replug_gap = 1.0;
     long corrupt_every = 0, unknown_every = 0, cut_after = -1, replug_after = -1;
     bool end = false;
@@ -67,10 +78,12 @@ Opts parse(int argc, char** argv) {
         else if (a == "--replug-after") o.replug_after = std::atol(val().c_str());
         else if (a == "--replug-gap") o.replug_gap = std::atof(val().c_str());
         else if (a == "--end") o.end = true;
+        else if (a == "--flash") o.flash = val();
+        else if (a == "--flash-ignore-writes") o.flash_ignore_writes = true;
         else if (!a.empty() && a[0] == '-') die("unknown option " + a);
         else o.pos.push_back(a);
     }
-    if (o.pos.size() != 1) die("expected one RECORDING");
+    if (o.pos.size() != 1 && std::string(argv[1]) != "board") die("expected one RECORDING");
     return o;
 }
 
@@ -237,13 +250,98 @@ int feed(const Opts& o) {
     return 0;
 }
 
+using BoardFlash = hal::FakeFlashSector<4096>;
+
+void load_flash(BoardFlash& f, const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return;  // no file: a blank (erased) sector
+    in.read(reinterpret_cast<char*>(f.bytes()), static_cast<std::streamsize>(f.size()));
+    if (in.gcount() != static_cast<std::streamsize>(f.size()))
+        die(path + ": " + std::to_string(in.gcount()) + " bytes, a flash image is " + std::to_string(f.size()));
+}
+void save_flash(BoardFlash& f, const std::string& path) {
+    std::ofstream out(path, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(f.bytes()), static_cast<std::streamsize>(f.size()));
+    if (!out) die(path + ": write failed");
+}
+
+int board(const Opts& o) {
+    namespace sl = insole::protocol::link;
+    if (o.link.empty() || o.flash.empty()) die("board needs --link PATH and --flash FILE");
+    static BoardFlash flash;
+    load_flash(flash, o.flash);
+    flash.set_ignore_program(o.flash_ignore_writes);
+    insole::app::ConfigStore store(flash);
+    sl::BoardIdentity id;
+    const sl::ConfigSource src = store.load(id);
+    static sl::BoardLink link;
+    link.set_identity(id, src);
+    link.set_store(&store);
+    std::fprintf(stderr, "board: config sector: %s; wearer %u '%s' foot %c node %u\n", sl::config_source_text(src),
+                 static_cast<unsigned>(id.wearer.id), std::string(id.wearer.name, id.wearer.name_length()).c_str(),
+                 insole::protocol::foot_letter(id.wearer.foot), static_cast<unsigned>(id.can_node));
+    const int master = open_board_pty(o.link);
+    const double seconds = o.seconds > 0 ? o.seconds : 20.0;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto now_us = [&] {
+        return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count();
+    };
+    std::uint32_t gen = link.identity_generation(), poses = 0;
+    std::int64_t next_pose = 0, next_slow = 0;
+    while (now_us() < static_cast<std::int64_t>(seconds * 1e6)) {
+        pollfd p{master, POLLIN, 0};
+        if (::poll(&p, 1, 5) > 0 && (p.revents & POLLIN)) {
+            std::uint8_t b[256];
+            const ssize_t n = ::read(master, b, sizeof(b));
+            for (ssize_t i = 0; i < n; ++i) link.on_rx(b[i]);
+        }
+        if (link.identity_generation() != gen) {
+            gen = link.identity_generation();
+            if (link.config_source() == sl::ConfigSource::Flash) save_flash(flash, o.flash);
+            std::fprintf(stderr, "board: identity now wearer %u foot %c node %u (%s)\n",
+                         static_cast<unsigned>(link.identity().wearer.id),
+                         insole::protocol::foot_letter(link.identity().wearer.foot),
+                         static_cast<unsigned>(link.identity().can_node), sl::config_source_text(link.config_source()));
+        }
+        const std::int64_t t = now_us();
+        if (link.wants_pose() && t >= next_pose) {
+            next_pose = t + 20000;
+            sl::PoseFloorRecord r;
+            r.pose.t_us = static_cast<std::uint32_t>(t);
+            r.pose.pos[0] = 0.01f * static_cast<float>(poses);
+            r.pose.flags = sl::kPoseNavigating;
+            r.floor = static_cast<std::int16_t>((poses / 50) % 3);
+            r.floor_confidence = sl::floor_confidence_code(0.9f);
+            if (link.send_pose_floor(r)) ++poses;
+        }
+        if (link.mode() != sl::StreamMode::Off && t >= next_slow) {
+            next_slow = t + 1000000;
+            sl::HealthRecord h;
+            h.t_us = static_cast<std::uint32_t>(t);
+            link.send_health(h);
+            link.send_identity();
+        }
+        std::uint8_t out[512];
+        std::size_t n = 0;
+        while (link.pending() > 0 && n < sizeof(out)) out[n++] = link.pop();
+        if (n > 0 && ::write(master, out, n) < 0 && errno != EIO && errno != EAGAIN)
+            die(std::string("write to the pty: ") + std::strerror(errno));
+    }
+    std::fprintf(stderr, "board: %u pose records, %u commands ok, %u refused\n", poses, link.counters().commands_ok,
+                 link.counters().commands_bad);
+    ::close(master);
+    ::unlink(o.link.c_str());
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     if (argc < 2 || std::string(argv[1]) == "--help") {
         std::fputs("usage: insole_link_tool board-file RECORDING -o RAW.bin [--seconds S]\n"
                    "       insole_link_tool feed RECORDING --link PATH [--seconds S] [--corrupt-every N]\n"
-                   "            [--unknown-every N] [--cut-after K] [--replug-after K] [--replug-gap S] [--end]\n",
+                   "            [--unknown-every N] [--cut-after K] [--replug-after K] [--replug-gap S] [--end]\n"
+                   "       insole_link_tool board --link PATH --flash FILE [--seconds S] [--flash-ignore-writes]\n",
                    argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;
     }
@@ -252,6 +350,7 @@ int main(int argc, char** argv) {
         const Opts o = parse(argc, argv);
         if (cmd == "board-file") return board_file(o);
         if (cmd == "feed") return feed(o);
+        if (cmd == "board") return board(o);
     } catch (const std::exception& e) {
         die(e.what());
     }

@@ -29,9 +29,11 @@ const MessageDef& message(std::uint32_t id) { return *find_message(id); }
 }  // namespace
 
 const MessageDef* find_message(std::uint32_t id, bool extended) {
-    if (extended) return nullptr;
+    std::uint32_t base = 0;
+    std::uint8_t node = 0;
+    if (extended || !split_id(id, base, node)) return nullptr;
     for (const auto& m : kMessages)
-        if (m.id == id) return &m;
+        if (m.id == base) return &m;
     return nullptr;
 }
 
@@ -94,6 +96,7 @@ DecodeStatus decode(const Frame& frame, Decoded& out) {
     if (frame.rtr) return DecodeStatus::Rtr;
     if (frame.dlc != m->dlc) return DecodeStatus::BadDlc;
     out.message = m;
+    out.node = static_cast<std::uint8_t>(((frame.id >> 8) & 0x7u) - 1u);
     for (std::uint8_t i = 0; i < m->signal_count; ++i) out.values[i] = decode_signal(frame.data, m->signals[i]);
     return DecodeStatus::Ok;
 }
@@ -167,6 +170,33 @@ Frame encode_step(const StepValues& v) {
     return f;
 }
 
+std::uint8_t floor_confidence_raw(double c) {
+    if (!(c > 0.0)) return 0;
+    if (c >= 1.0) return 200;
+    return static_cast<std::uint8_t>(c * 200.0 + 0.5);
+}
+
+Frame encode_floor(const FloorValues& v, std::uint8_t pose_seq) {
+    const MessageDef& m = message(kIdFloor);
+    Frame f = make_frame(m);
+    const int fl = v.floor < -128 ? -128 : v.floor > 127 ? 127 : v.floor;
+    put_raw(f.data, m.signals[floor_msg::floor], static_cast<std::uint32_t>(fl) & 0xFFu);
+    put_raw(f.data, m.signals[floor_msg::floor_confidence], floor_confidence_raw(v.floor_confidence));
+    put_raw(f.data, m.signals[floor_msg::pose_seq], pose_seq);
+    put_raw(f.data, m.signals[floor_msg::vertical_motion], v.vertical_motion ? 1u : 0u);
+    return f;
+}
+
+Frame encode_identity(const IdentityValues& v) {
+    const MessageDef& m = message(kIdIdentity);
+    Frame f = make_frame(m);
+    put_raw(f.data, m.signals[identity::wearer_id], v.wearer_id);
+    put_raw(f.data, m.signals[identity::foot], saturate_u32(v.foot, 3u));
+    put_raw(f.data, m.signals[identity::config_source], saturate_u32(v.config_source, 7u));
+    put_raw(f.data, m.signals[identity::node], saturate_u32(v.node, 7u));
+    return f;
+}
+
 Frame encode_health(const HealthValues& v) {
     const MessageDef& m = message(kIdHealth);
     Frame f = make_frame(m);
@@ -212,9 +242,9 @@ Frame encode_command(const CommandValues& v) {
     return f;
 }
 
-bool decode_command(const Frame& frame, CommandValues& out) {
+bool decode_command(const Frame& frame, CommandValues& out, std::uint8_t node) {
     Decoded d;
-    if (decode(frame, d) != DecodeStatus::Ok || d.message->id != kIdCommand) return false;
+    if (decode(frame, d) != DecodeStatus::Ok || d.message->id != kIdCommand || d.node != node) return false;
     const auto c = static_cast<std::uint8_t>(get_raw(frame.data, d.message->signals[cmd::command]));
     if (c > static_cast<std::uint8_t>(Command::ZeroPosition)) return false;
     out.command = static_cast<Command>(c);

@@ -62,7 +62,10 @@ std::size_t payload_size(std::uint8_t type) {
         case RecordType::Health: return kHealthPayload;
         case RecordType::Ack: return kAckPayload;
         case RecordType::Loop: return kLoopPayload;
+        case RecordType::Identity: return kIdentityPayload;
+        case RecordType::PoseFloor: return kPoseFloorPayload;
         case RecordType::Command: return kCommandPayload;
+        case RecordType::SetIdentity: return kSetIdentityPayload;
     }
     return 0;
 }
@@ -185,6 +188,93 @@ bool decode(const std::uint8_t* in, std::size_t n, PoseRecord& r) {
     r.steps = d.u32();
     r.flags = d.u8();
     return true;
+}
+
+void encode(const PoseFloorRecord& r, std::uint8_t* out) {
+    encode(r.pose, out);
+    Writer w(out + kPosePayload);
+    w.i16(r.floor);
+    w.u8(r.floor_confidence);
+}
+bool decode(const std::uint8_t* in, std::size_t n, PoseFloorRecord& r) {
+    if (n != kPoseFloorPayload && n != kPosePayload) return false;
+    decode(in, kPosePayload, r.pose);
+    r.floor = 0;
+    r.floor_confidence = 0;
+    if (n == kPoseFloorPayload) {
+        Reader d(in + kPosePayload);
+        r.floor = d.i16();
+        r.floor_confidence = d.u8();
+    }
+    return true;
+}
+
+void encode(const SetIdentityRecord& r, std::uint8_t* out) {
+    Writer w(out);
+    w.u16(r.wearer_id);
+    w.u8(r.foot);
+    w.u8(r.can_node);
+    w.u8(r.name_length);
+    for (char c : r.name) w.u8(static_cast<std::uint8_t>(c));
+}
+bool decode(const std::uint8_t* in, std::size_t n, SetIdentityRecord& r) {
+    if (n != kSetIdentityPayload) return false;
+    Reader d(in);
+    r.wearer_id = d.u16();
+    r.foot = d.u8();
+    r.can_node = d.u8();
+    r.name_length = d.u8();
+    for (char& c : r.name) c = static_cast<char>(d.u8());
+    return true;
+}
+
+void encode(const IdentityRecord& r, std::uint8_t* out) {
+    Writer w(out);
+    w.u16(r.command_seq);
+    w.u8(static_cast<std::uint8_t>(r.status));
+    w.u8(static_cast<std::uint8_t>(r.source));
+    encode(r.fields, out + 4);
+}
+bool decode(const std::uint8_t* in, std::size_t n, IdentityRecord& r) {
+    if (n != kIdentityPayload) return false;
+    Reader d(in);
+    r.command_seq = d.u16();
+    r.status = static_cast<IdentityStatus>(d.u8());
+    r.source = static_cast<ConfigSource>(d.u8());
+    return decode(in + 4, kSetIdentityPayload, r.fields);
+}
+
+const char* identity_status_text(IdentityStatus s) {
+    switch (s) {
+        case IdentityStatus::Ok: return "ok";
+        case IdentityStatus::BadWearerId: return "wearer_id 0 (clear) must come with an empty name and foot unknown";
+        case IdentityStatus::BadFoot: return "foot must be 0 (unknown), 1 (left) or 2 (right)";
+        case IdentityStatus::BadName: return "name must be at most 31 bytes of UTF-8 without control characters";
+        case IdentityStatus::BadCanNode: return "can_node must be 0..6";
+        case IdentityStatus::FlashFailed: return "the config sector write failed (identity in force until reset, not kept)";
+    }
+    return "unknown status";
+}
+const char* identity_status_field(IdentityStatus s) {
+    switch (s) {
+        case IdentityStatus::Ok: return "";
+        case IdentityStatus::BadWearerId: return "wearer_id";
+        case IdentityStatus::BadFoot: return "foot";
+        case IdentityStatus::BadName: return "name";
+        case IdentityStatus::BadCanNode: return "can_node";
+        case IdentityStatus::FlashFailed: return "flash";
+    }
+    return "?";
+}
+const char* config_source_text(ConfigSource s) {
+    switch (s) {
+        case ConfigSource::Defaults: return "defaults";
+        case ConfigSource::Flash: return "flash";
+        case ConfigSource::Blank: return "blank config sector, defaults";
+        case ConfigSource::Corrupt: return "corrupt config sector, defaults";
+        case ConfigSource::Unsaved: return "set over the link, not saved (flash write failed)";
+    }
+    return "?";
 }
 
 void encode(const StepRecord& r, std::uint8_t* out) {

@@ -1,7 +1,7 @@
 // Serial link decoder (firmware/protocol/serial_link.hpp) and the board's command handling
 // (board_link.hpp) on arbitrary bytes. Properties: every good record re-frames to exactly the
 // bytes it came from and its typed payload re-encodes to the same bytes; the decoder's events add
-// up to its counters; the board answers every completed command with one Ack and its queue never
+// up to its counters; the board answers every completed command with one Ack (an Identity record for SetIdentity) and its queue never
 // overflows.
 #include "fuzz_util.hpp"
 
@@ -43,6 +43,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                 case sl::RecordType::Ack: reencode<sl::AckRecord>(r); break;
                 case sl::RecordType::Loop: reencode<sl::LoopRecord>(r); break;
                 case sl::RecordType::Command: reencode<sl::CommandRecord>(r); break;
+                case sl::RecordType::Identity: reencode<sl::IdentityRecord>(r); break;
+                case sl::RecordType::PoseFloor: reencode<sl::PoseFloorRecord>(r); break;
+                case sl::RecordType::SetIdentity: reencode<sl::SetIdentityRecord>(r); break;
             }
         }
         if (data[i] == 0) start = i + 1;

@@ -6,6 +6,7 @@
 
 #include "hal/can.hpp"
 #include "insole/nav/types.hpp"
+#include "insole/protocol/board_link.hpp"
 #include "insole/protocol/streamer.hpp"
 
 #include <cstdint>
@@ -59,7 +60,11 @@ public:
         std::size_t sent = 0;
         for (std::size_t i = 0; i < n; ++i) {
             sent += send(frames[i], o.t_us);
-            if (frames[i].id == can::kIdHealth) sent += send(can::encode_board_health(board_values(loop)), o.t_us);
+            if (frames[i].id == can::node_id(can::kIdHealth, streamer_.node())) {
+                can::Frame bh = can::encode_board_health(board_values(loop));
+                bh.id = can::node_id(bh.id, streamer_.node());
+                sent += send(bh, o.t_us);
+            }
         }
         return sent;
     }
@@ -74,6 +79,12 @@ public:
             if (streamer_.on_frame(from_hal(h), c)) last = c;
         }
         return last;
+    }
+
+    // The board's identity and CAN node id (from its config sector, or set over the serial link).
+    void set_identity(const protocol::link::BoardIdentity& b, protocol::link::ConfigSource source) {
+        streamer_.set_identity(b.wearer.id, static_cast<std::uint8_t>(b.wearer.foot), static_cast<std::uint8_t>(source),
+                               b.can_node);
     }
 
     std::uint32_t sent() const { return sent_; }

@@ -7,6 +7,7 @@
 #pragma once
 
 #include "insole/nav/types.hpp"
+#include "insole/protocol/identity.hpp"
 #include "insole/protocol/serial_link.hpp"
 
 #include <cstddef>
@@ -20,6 +21,29 @@ struct BoardLinkCounters {
     std::uint32_t dropped = 0;       // records that did not fit in the queue
     std::uint32_t commands_ok = 0;
     std::uint32_t commands_bad = 0;  // NAKed
+};
+
+// What the board keeps in its config sector and stamps on its outputs.
+struct BoardIdentity {
+    WearerIdentity wearer{};
+    std::uint8_t can_node = 0;  // 0..kMaxCanNode
+};
+
+// Checks a SetIdentity command field by field (wearer_id, foot, name, can_node); on Ok `out`
+// holds the identity it sets.
+IdentityStatus check_identity(const SetIdentityRecord& r, BoardIdentity& out);
+// The identity as the records carry it.
+IdentityRecord identity_record(const BoardIdentity& b, ConfigSource source, std::uint16_t command_seq,
+                               IdentityStatus status);
+SetIdentityRecord set_identity_record(const BoardIdentity& b);
+
+// Where the board keeps a new identity (firmware/app config_store.hpp over a hal::FlashSector).
+class IdentityStore {
+public:
+    virtual bool save(const BoardIdentity& b) = 0;  // false: not kept (the board says so)
+
+protected:
+    ~IdentityStore() = default;
 };
 
 class BoardLink {
@@ -37,6 +61,21 @@ public:
     bool send_step(const StepRecord& r);
     bool send_health(HealthRecord h);  // the link counters and mode are filled in here
     bool send_loop(const LoopRecord& r);  // sent whenever the stream is on, like health
+    bool send_pose_floor(const PoseFloorRecord& r);
+    // The identity in force, unsolicited (command_seq 0xFFFF); sent whenever the stream is on.
+    bool send_identity();
+
+    // Identity: what the board loaded at boot (and from where), and where a new one is kept.
+    void set_identity(const BoardIdentity& b, ConfigSource source) {
+        identity_ = b;
+        source_ = source;
+        ++identity_generation_;
+    }
+    void set_store(IdentityStore* store) { store_ = store; }
+    const BoardIdentity& identity() const { return identity_; }
+    ConfigSource config_source() const { return source_; }
+    // +1 each time the identity changes (the CAN side picks the new node id and identity up).
+    std::uint32_t identity_generation() const { return identity_generation_; }
     // A lone delimiter: lets a receiver that joined mid-record resync before the next record.
     bool send_delimiter() { return push(nullptr, 0, true); }
 
@@ -65,6 +104,7 @@ private:
     }
     bool push(const std::uint8_t* p, std::size_t n, bool delimiter);
     void ack(std::uint16_t seq, AckStatus status);
+    void on_set_identity(std::uint16_t seq, const SetIdentityRecord& r);
 
     std::uint8_t q_[kQueueBytes] = {};
     std::size_t head_ = 0, count_ = 0;
@@ -72,6 +112,10 @@ private:
     StreamMode mode_;
     Decoder rx_{false};
     BoardLinkCounters counters_{};
+    BoardIdentity identity_{};
+    ConfigSource source_ = ConfigSource::Defaults;
+    IdentityStore* store_ = nullptr;
+    std::uint32_t identity_generation_ = 0;
 };
 
 // Navigator output -> link records (t_us: the low 32 bits of the sample clock).
@@ -87,6 +131,14 @@ template <typename S> PoseRecord pose_record(const nav::NavOutput<S>& o) {
     p.flags = static_cast<std::uint8_t>((o.stance ? kPoseStance : 0) |
                                         (o.mode == nav::NavMode::Navigating ? kPoseNavigating : 0) |
                                         (o.qsf ? kPoseQsf : 0));
+    return p;
+}
+// With the height aid's floor estimate (PoseFloor record).
+template <typename S> PoseFloorRecord pose_floor_record(const nav::NavOutput<S>& o) {
+    PoseFloorRecord p;
+    p.pose = pose_record(o);
+    p.floor = o.floor;
+    p.floor_confidence = floor_confidence_code(static_cast<float>(o.floor_confidence));
     return p;
 }
 template <typename S> StepRecord step_record(const nav::NavOutput<S>& o) {

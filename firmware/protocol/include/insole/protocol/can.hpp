@@ -9,7 +9,7 @@
 
 namespace insole::protocol::can {
 
-inline constexpr std::uint8_t kProtocolVersion = 1;
+inline constexpr std::uint8_t kProtocolVersion = 2;  // 2: node ids, INSOLE_FLOOR, INSOLE_IDENTITY
 
 // One classic CAN frame as the protocol sees it (hal::CanFrame is converted at the edge so the
 // protocol does not depend on the HAL).
@@ -50,6 +50,24 @@ inline constexpr std::uint32_t kIdStep = 0x190;
 inline constexpr std::uint32_t kIdHealth = 0x1A0;
 inline constexpr std::uint32_t kIdBoardHealth = 0x1A1;
 inline constexpr std::uint32_t kIdHeartbeat = 0x1F0;
+inline constexpr std::uint32_t kIdFloor = 0x183;
+inline constexpr std::uint32_t kIdIdentity = 0x1F1;
+
+// CAN node id (docs/protocol.md#can-node): bits 8..10 of the frame id hold node + 1, so the ids
+// above (node 0) are the original ones and node n (1..6) sends message 0x1XY as 0x(n+1)XY. The
+// DBC lists node 0's ids; a receiver maps an id to (message, node) with split_id.
+inline constexpr std::uint8_t kMaxNode = 6;
+constexpr std::uint32_t node_id(std::uint32_t base_id, std::uint8_t node) {
+    return (base_id & 0xFFu) | (static_cast<std::uint32_t>(node + 1u) << 8);
+}
+// true with (base, node) for an 11-bit id of the node scheme (bits 8..10 = 1..7).
+constexpr bool split_id(std::uint32_t id, std::uint32_t& base, std::uint8_t& node) {
+    const std::uint32_t field = (id >> 8) & 0x7u;
+    if (id > 0x7FFu || field == 0) return false;
+    base = (id & 0xFFu) | 0x100u;
+    node = static_cast<std::uint8_t>(field - 1u);
+    return true;
+}
 
 // Signal indices into each message's table (and into Decoded::values).
 namespace cmd { enum : std::uint8_t { command, stream_mask, sequence, count }; }
@@ -71,6 +89,8 @@ enum : std::uint8_t { overruns, max_frame_us, fusion_empty, nav_dropped, can_tx_
 namespace heartbeat {
 enum : std::uint8_t { hb_seq, mode, protocol_version, stream_mask, cmd_ack, step_count, distance, count };
 }
+namespace floor_msg { enum : std::uint8_t { floor, floor_confidence, pose_seq, vertical_motion, count }; }
+namespace identity { enum : std::uint8_t { wearer_id, foot, config_source, node, count }; }
 
 inline constexpr SignalDef kCommandSignals[] = {
     {"command", 0, 8, false, 1.0, 0.0, 0.0, 3.0, ""},
@@ -135,6 +155,19 @@ inline constexpr SignalDef kHeartbeatSignals[] = {
     {"distance", 48, 16, false, 0.1, 0.0, 0.0, 6553.5, "m"},
 };
 
+inline constexpr SignalDef kFloorSignals[] = {
+    {"floor", 0, 8, true, 1.0, 0.0, -128.0, 127.0, ""},
+    {"floor_confidence", 8, 8, false, 0.005, 0.0, 0.0, 1.275, ""},
+    {"pose_seq", 16, 8, false, 1.0, 0.0, 0.0, 255.0, ""},
+    {"vertical_motion", 24, 1, false, 1.0, 0.0, 0.0, 1.0, ""},
+};
+inline constexpr SignalDef kIdentitySignals[] = {
+    {"wearer_id", 0, 16, false, 1.0, 0.0, 0.0, 65535.0, ""},
+    {"foot", 16, 2, false, 1.0, 0.0, 0.0, 3.0, ""},
+    {"config_source", 18, 3, false, 1.0, 0.0, 0.0, 7.0, ""},
+    {"node", 21, 3, false, 1.0, 0.0, 0.0, 7.0, ""},
+};
+
 template <std::size_t N> constexpr std::uint8_t count_of(const SignalDef (&)[N]) {
     return static_cast<std::uint8_t>(N);
 }
@@ -148,6 +181,8 @@ inline constexpr MessageDef kMessages[] = {
     {kIdHealth, "INSOLE_HEALTH", 8, kHealthSignals, count_of(kHealthSignals)},
     {kIdBoardHealth, "INSOLE_BOARD_HEALTH", 8, kBoardHealthSignals, count_of(kBoardHealthSignals)},
     {kIdHeartbeat, "INSOLE_HEARTBEAT", 8, kHeartbeatSignals, count_of(kHeartbeatSignals)},
+    {kIdFloor, "INSOLE_FLOOR", 4, kFloorSignals, count_of(kFloorSignals)},
+    {kIdIdentity, "INSOLE_IDENTITY", 4, kIdentitySignals, count_of(kIdentitySignals)},
 };
 inline constexpr std::size_t kMessageCount = sizeof(kMessages) / sizeof(kMessages[0]);
 inline constexpr std::size_t kMaxSignals = 9;
@@ -160,8 +195,10 @@ static_assert(count_of(kStepSignals) == step::count);
 static_assert(count_of(kHealthSignals) == health::count);
 static_assert(count_of(kBoardHealthSignals) == board_health::count);
 static_assert(count_of(kHeartbeatSignals) == heartbeat::count);
+static_assert(count_of(kFloorSignals) == floor_msg::count);
+static_assert(count_of(kIdentitySignals) == identity::count);
 
-// nullptr for an id that is not ours (extended frames never are).
+// nullptr for an id that is not ours (extended frames never are); any node's id finds its message.
 const MessageDef* find_message(std::uint32_t id, bool extended = false);
 
 // ---- signal level -------------------------------------------------------------------------
@@ -191,6 +228,7 @@ enum class DecodeStatus : std::uint8_t {
 
 struct Decoded {
     const MessageDef* message = nullptr;
+    std::uint8_t node = 0;  // the sender's node id (bits 8..10 of the frame id, minus 1)
     double values[kMaxSignals] = {};  // physical values, indexed by the message's signal enum
 };
 
@@ -235,6 +273,19 @@ struct PoseValues {
     bool qsf = false;
 };
 
+struct FloorValues {
+    int floor = 0;                  // saturates to -128..127
+    double floor_confidence = 0.0;  // 0..1 (NaN -> 0)
+    bool vertical_motion = false;
+};
+
+struct IdentityValues {
+    std::uint16_t wearer_id = 0;
+    std::uint8_t foot = 0;           // protocol::Foot code
+    std::uint8_t config_source = 0;  // link::ConfigSource code
+    std::uint8_t node = 0;           // the node id the board was given (also in the frame id)
+};
+
 struct StepValues {
     std::uint32_t index = 0;
     double dp_ned_m[3] = {0, 0, 0};
@@ -273,11 +324,16 @@ double wrap_deg(double rad);
 // Pose epoch: POSE_POS, POSE_ATT, POSE_VEL (in this order) into out[0..2]; pose_seq tags them.
 void encode_pose(const PoseValues& v, std::uint8_t pose_seq, Frame out[3]);
 Frame encode_step(const StepValues& v);
+Frame encode_floor(const FloorValues& v, std::uint8_t pose_seq);
+Frame encode_identity(const IdentityValues& v);
+// The floor confidence as the frame carries it (raw counts of 0.005), for change detection.
+std::uint8_t floor_confidence_raw(double c);
 Frame encode_health(const HealthValues& v);
 Frame encode_board_health(const BoardHealthValues& v);
 Frame encode_heartbeat(const HeartbeatValues& v, std::uint8_t hb_seq);
 Frame encode_command(const CommandValues& v);
-// Board side: a received frame -> command. false when it is not a well-formed command frame.
-bool decode_command(const Frame& frame, CommandValues& out);
+// Board side: a received frame -> command. false when it is not a well-formed command frame or
+// not addressed to `node` (INSOLE_CMD at node_id(kIdCommand, node)).
+bool decode_command(const Frame& frame, CommandValues& out, std::uint8_t node = 0);
 
 }  // namespace insole::protocol::can

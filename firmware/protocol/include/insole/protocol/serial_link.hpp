@@ -24,7 +24,10 @@ enum class RecordType : std::uint8_t {
     Health = 0x04,   // board -> host: counters (HealthRecord)
     Ack = 0x05,      // board -> host: answer to a command (AckRecord)
     Loop = 0x06,     // board -> host: the heel board's frame loop and IMU counters (LoopRecord)
+    Identity = 0x07, // board -> host: the identity in force (IdentityRecord), reply or 1 Hz
+    PoseFloor = 0x08,  // board -> host: navigator output with the floor (PoseFloorRecord)
     Command = 0x81,  // host -> board: stream selection (CommandRecord)
+    SetIdentity = 0x82,  // host -> board: wearer id, name, foot, CAN node (SetIdentityRecord)
 };
 
 inline constexpr std::size_t kHeaderBytes = 3;  // type + seq
@@ -68,6 +71,27 @@ inline constexpr std::size_t kPosePayload = 4 + 36 + 4 + 1;  // 45
 inline constexpr std::uint8_t kPoseStance = 1u << 0;
 inline constexpr std::uint8_t kPoseNavigating = 1u << 1;
 inline constexpr std::uint8_t kPoseQsf = 1u << 2;
+
+// The pose record since the floor estimate (docs/protocol.md#serial-identity): PoseRecord's 45
+// bytes, then the floor index (i16) and its confidence (u8, 0..200 = 0..1 in steps of 0.005).
+// Boards send this type; hosts read both (a Pose record: floor 0, confidence 0 = "no estimate").
+struct PoseFloorRecord {
+    PoseRecord pose{};
+    std::int16_t floor = 0;
+    std::uint8_t floor_confidence = 0;  // 200 * confidence, rounded, 0..200
+};
+inline constexpr std::size_t kPoseFloorPayload = kPosePayload + 3;  // 48
+inline constexpr std::uint8_t kFloorConfidenceFull = 200;
+// Confidence 0..1 (NaN and out-of-range values clamp; NaN -> 0) <-> the record's byte.
+inline std::uint8_t floor_confidence_code(float c) {
+    if (!(c > 0.0f)) return 0;
+    if (c >= 1.0f) return kFloorConfidenceFull;
+    return static_cast<std::uint8_t>(c * static_cast<float>(kFloorConfidenceFull) + 0.5f);
+}
+inline float floor_confidence_value(std::uint8_t code) {
+    return static_cast<float>(code > kFloorConfidenceFull ? kFloorConfidenceFull : code) /
+           static_cast<float>(kFloorConfidenceFull);
+}
 
 struct StepRecord {
     std::uint32_t t_us = 0;
@@ -121,6 +145,52 @@ struct CommandRecord {
 };
 inline constexpr std::size_t kCommandPayload = 1;
 
+// Host -> board: set the wearer identity kept in the board's config sector. Fixed size: the name
+// is NUL-padded to 32 bytes and its length given (<= 31). The board checks every field and
+// answers with an IdentityRecord carrying this command's sequence number and a status that names
+// the refused field; a good one is written to flash before the answer.
+struct SetIdentityRecord {
+    std::uint16_t wearer_id = 0;  // 1..65535; 0 clears (then name empty and foot unknown)
+    std::uint8_t foot = 0;        // Foot code: 0 unknown, 1 left, 2 right
+    std::uint8_t can_node = 0;    // CAN node id 0..6 (0: the original ids, docs/protocol.md#can-node)
+    std::uint8_t name_length = 0; // bytes of name used, <= 31
+    char name[32] = {};
+};
+inline constexpr std::size_t kSetIdentityPayload = 2 + 1 + 1 + 1 + 32;  // 37
+inline constexpr std::uint8_t kMaxCanNode = 6;
+
+enum class IdentityStatus : std::uint8_t {
+    Ok = 0,           // accepted and stored (or, in a 1 Hz record, nothing to report)
+    BadWearerId = 1,  // 0 with a name or a foot
+    BadFoot = 2,      // not 0, 1 or 2
+    BadName = 3,      // longer than 31 bytes, a control byte or not UTF-8
+    BadCanNode = 4,   // above kMaxCanNode
+    FlashFailed = 5,  // the fields were good but the config sector did not take them (not kept)
+};
+const char* identity_status_text(IdentityStatus s);
+// The field a refusal names ("wearer_id", "foot", "name", "can_node"; "flash" for FlashFailed).
+const char* identity_status_field(IdentityStatus s);
+
+// Where the identity in force came from.
+enum class ConfigSource : std::uint8_t {
+    Defaults = 0,   // nothing read yet (no config store)
+    Flash = 1,      // the config sector, CRC good
+    Blank = 2,      // the sector was erased: defaults (unknown wearer)
+    Corrupt = 3,    // bad magic, version, length, CRC or field: defaults (unknown wearer)
+    Unsaved = 4,    // set over the link, but the sector write failed: in force until reset
+};
+const char* config_source_text(ConfigSource s);
+
+// Board -> host: the identity in force. command_seq is the SetIdentity it answers, 0xFFFF in
+// the unsolicited ones (after each stream-command ack and with every health record).
+struct IdentityRecord {
+    std::uint16_t command_seq = 0xFFFF;
+    IdentityStatus status = IdentityStatus::Ok;
+    ConfigSource source = ConfigSource::Defaults;
+    SetIdentityRecord fields{};  // the identity in force, laid out as in SetIdentity
+};
+inline constexpr std::size_t kIdentityPayload = 2 + 1 + 1 + kSetIdentityPayload;  // 41
+
 enum class AckStatus : std::uint8_t { Ok = 0, BadCrc = 1, Malformed = 2, UnknownCommand = 3 };
 struct AckRecord {
     std::uint16_t command_seq = 0;  // 0xFFFF when the command was too damaged to read it
@@ -153,6 +223,9 @@ void encode(const HealthRecord& r, std::uint8_t* out);
 void encode(const CommandRecord& r, std::uint8_t* out);
 void encode(const AckRecord& r, std::uint8_t* out);
 void encode(const LoopRecord& r, std::uint8_t* out);
+void encode(const PoseFloorRecord& r, std::uint8_t* out);
+void encode(const SetIdentityRecord& r, std::uint8_t* out);
+void encode(const IdentityRecord& r, std::uint8_t* out);
 bool decode(const std::uint8_t* in, std::size_t n, RawRecord& r);
 bool decode(const std::uint8_t* in, std::size_t n, PoseRecord& r);
 bool decode(const std::uint8_t* in, std::size_t n, StepRecord& r);
@@ -160,6 +233,9 @@ bool decode(const std::uint8_t* in, std::size_t n, HealthRecord& r);
 bool decode(const std::uint8_t* in, std::size_t n, CommandRecord& r);
 bool decode(const std::uint8_t* in, std::size_t n, AckRecord& r);
 bool decode(const std::uint8_t* in, std::size_t n, LoopRecord& r);
+bool decode(const std::uint8_t* in, std::size_t n, PoseFloorRecord& r);  // also reads a Pose payload
+bool decode(const std::uint8_t* in, std::size_t n, SetIdentityRecord& r);
+bool decode(const std::uint8_t* in, std::size_t n, IdentityRecord& r);
 
 // Frames a typed record in one call (out needs kMaxEncoded bytes).
 template <typename R> std::size_t frame(RecordType type, std::uint16_t seq, const R& r, std::uint8_t* out,

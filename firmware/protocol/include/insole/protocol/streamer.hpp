@@ -54,28 +54,48 @@ inline HealthValues health_values(const nav::HealthCounters& c, std::uint8_t imu
 
 class Streamer {
 public:
-    static constexpr std::size_t kMaxFramesPerOutput = 6;  // 3 pose + step + health + heartbeat
+    // 3 pose + floor + step + health + heartbeat + identity
+    static constexpr std::size_t kMaxFramesPerOutput = 8;
     static constexpr std::int64_t kPosePeriodUs = 20000;     // 50 Hz
     static constexpr std::int64_t kSlowPeriodUs = 1000000;   // heartbeat and health, 1 Hz
 
     explicit Streamer(std::uint8_t stream_mask = stream::kDefault) : mask_(stream_mask) {}
 
     // Frames due for this output, written to out[0..n); cap below kMaxFramesPerOutput may drop
-    // frames (the count of dropped ones is kept). Order: pose, step, health, heartbeat.
+    // frames (the count of dropped ones is kept). Order: pose, floor (when it changed, and at
+    // 1 Hz), step, health, heartbeat, identity (1 Hz). Every id carries the node id.
     template <typename S>
     std::size_t on_output(const nav::NavOutput<S>& o, const HealthValues& health, Frame* out, std::size_t cap) {
         std::size_t n = 0;
-        auto push = [&](const Frame& f) {
+        auto push = [&](Frame f) {
+            f.id = node_id(f.id, node_);
             if (n < cap) out[n++] = f;
             else ++dropped_;
         };
+        const bool slow = due(o.t_us, next_slow_us_, kSlowPeriodUs);
+        floor_refresh_ = floor_refresh_ || slow;
         if (due(o.t_us, next_pose_us_, kPosePeriodUs) && (mask_ & stream::kPose)) {
             Frame p[3];
-            encode_pose(pose_values(o), pose_seq_++, p);
+            const std::uint8_t seq = pose_seq_++;
+            encode_pose(pose_values(o), seq, p);
             for (const auto& f : p) push(f);
+            // The floor only changes at a stance: a frame when it (or its confidence) changed,
+            // and one a second so that a receiver that joined late learns it.
+            const std::uint8_t conf = floor_confidence_raw(static_cast<double>(o.floor_confidence));
+            if (floor_refresh_ || o.floor != last_floor_ || conf != last_conf_ || o.vertical_motion != last_vmotion_) {
+                FloorValues fv;
+                fv.floor = o.floor;
+                fv.floor_confidence = static_cast<double>(o.floor_confidence);
+                fv.vertical_motion = o.vertical_motion;
+                push(encode_floor(fv, seq));
+                last_floor_ = o.floor;
+                last_conf_ = conf;
+                last_vmotion_ = o.vertical_motion;
+                floor_refresh_ = false;
+            }
         }
         if (o.step_event && (mask_ & stream::kStep)) push(encode_step(step_values(o.step)));
-        if (due(o.t_us, next_slow_us_, kSlowPeriodUs)) {
+        if (slow) {
             if (mask_ & stream::kHealth) push(encode_health(health));
             HeartbeatValues hb;
             hb.mode = static_cast<std::uint8_t>(o.mode);
@@ -84,14 +104,25 @@ public:
             hb.step_count = o.step_count;
             hb.distance_m = static_cast<double>(o.distance);
             push(encode_heartbeat(hb, hb_seq_++));
+            push(encode_identity(identity_));
         }
         return n;
     }
 
+    // The board's identity (INSOLE_IDENTITY at 1 Hz) and node id (bits 8..10 of every id).
+    void set_identity(std::uint16_t wearer_id, std::uint8_t foot, std::uint8_t config_source, std::uint8_t node) {
+        node_ = node > kMaxNode ? 0 : node;
+        identity_.wearer_id = wearer_id;
+        identity_.foot = foot;
+        identity_.config_source = config_source;
+        identity_.node = node_;
+    }
+    std::uint8_t node() const { return node_; }
+
     // A frame from the bus: true (and `cmd` filled) when it was an accepted command. The stream
     // mask is applied here; reset/zero are the caller's to carry out.
     bool on_frame(const Frame& f, CommandValues& cmd) {
-        if (!decode_command(f, cmd)) return false;
+        if (!decode_command(f, cmd, node_)) return false;
         if (cmd.command == Command::SetStreamMode) mask_ = cmd.stream_mask;
         cmd_ack_ = cmd.sequence;
         return true;
@@ -117,6 +148,12 @@ private:
     std::int64_t next_pose_us_ = kNotStarted;
     std::int64_t next_slow_us_ = kNotStarted;
     std::uint32_t dropped_ = 0;
+    std::uint8_t node_ = 0;
+    IdentityValues identity_{};
+    std::int16_t last_floor_ = 0;
+    std::uint8_t last_conf_ = 0;
+    bool last_vmotion_ = false;
+    bool floor_refresh_ = true;
 };
 
 }  // namespace insole::protocol::can

@@ -163,4 +163,22 @@ inline constexpr std::uint32_t KEY_RELOAD = 0xAAAA;
 inline constexpr std::uint32_t KEY_UNLOCK = 0x5555;
 }  // namespace iwdg
 
+// --- Flash interface (RM0090 3.9) ------------------------------------------------------------
+namespace flash {
+inline constexpr std::uint32_t KEYR = 0x40023C04;
+inline constexpr std::uint32_t SR = 0x40023C0C;
+inline constexpr std::uint32_t CR = 0x40023C10;
+inline constexpr std::uint32_t KEY1 = 0x45670123;
+inline constexpr std::uint32_t KEY2 = 0xCDEF89AB;
+inline constexpr std::uint32_t SR_BSY = 1u << 16;
+inline constexpr std::uint32_t SR_ERRORS = 0xF0u;  // PGSERR, PGPERR, PGAERR, WRPERR
+inline constexpr std::uint32_t SR_EOP = 1u << 0;
+inline constexpr std::uint32_t CR_PG = 1u << 0;
+inline constexpr std::uint32_t CR_SER = 1u << 1;
+constexpr std::uint32_t CR_SNB(std::uint32_t n) { return (n & 0xFu) << 3; }
+inline constexpr std::uint32_t CR_PSIZE_X32 = 2u << 8;
+inline constexpr std::uint32_t CR_STRT = 1u << 16;
+inline constexpr std::uint32_t CR_LOCK = 1u << 31;
+}  // namespace flash
+
 }  // namespace hal::stm32f4::reg
