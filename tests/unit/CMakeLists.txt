@@ -33,6 +33,10 @@ gtest_discover_tests(test_can_protocol PROPERTIES LABELS unit)
 add_executable(test_serial_link test_serial_link.cpp)
 target_link_libraries(test_serial_link PRIVATE insole_protocol insole_warnings GTest::gtest_main)
 gtest_discover_tests(test_serial_link PROPERTIES LABELS unit)
+add_executable(test_board_identity test_board_identity.cpp)
+target_link_libraries(test_board_identity PRIVATE insole_protocol insole_app_common insole_hal insole_warnings
+  GTest::gtest_main)
+gtest_discover_tests(test_board_identity PROPERTIES LABELS unit)
 
 # The host tools (sim/): recordings, the CLI toolkit and its reports.
 if(TARGET insole)

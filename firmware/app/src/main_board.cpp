@@ -10,10 +10,12 @@
 #include "board/usart.hpp"
 #include "hal/mpu9250/imu_array.hpp"
 #include "hal/stm32f4/bxcan.hpp"
+#include "hal/stm32f4/flash.hpp"
 #include "hal/stm32f4/iwdg.hpp"
 #include "hal/stm32f4/spi.hpp"
 #include "hal/stm32f4/timer.hpp"
 #include "insole/app/can_emit.hpp"
+#include "insole/app/config_store.hpp"
 #include "insole/nav/array_fusion.hpp"
 #include "insole/nav/navigator.hpp"
 #include "insole/protocol/board_link.hpp"
@@ -55,6 +57,8 @@ insole::app::LoopHealth g_health;
 
 board::Usart g_usart;
 sl::BoardLink g_link;  // starts Off: silent until the host asks for a stream
+hal::stm32f4::ConfigFlashSector g_config_flash;   // sector 11: the wearer identity
+insole::app::ConfigStore g_config(g_config_flash);
 std::uint32_t g_tx_budget = 0, g_tx_bytes = 0, g_tx_budget_frames = 0;
 
 // Until the next frame tick: host command bytes in, queued bytes out while this frame's budget
@@ -156,6 +160,19 @@ int main() {
     const insole::nav::NavConfig cfg{};
     insole::nav::Navigator<float>& nav = g_nav.make(cfg, static_cast<double>(kFrameHz));
 
+    // The identity from the config sector (blank or corrupt: the unknown wearer, reported in
+    // every Identity record and INSOLE_IDENTITY frame); a host's SetIdentity rewrites it. The
+    // sector erase blocks for 1-2 s: it happens before the watchdog starts or, on a command,
+    // with the frame loop stalled (counted as overruns), never silently.
+    {
+        sl::BoardIdentity id;
+        const sl::ConfigSource src = g_config.load(id);
+        g_link.set_identity(id, src);
+        g_link.set_store(&g_config);
+        g_emit.set_identity(id, src);
+    }
+    std::uint32_t identity_gen = g_link.identity_generation();
+
     array.start();
     g_watchdog.start(kWatchdogMs);
 
@@ -179,7 +196,7 @@ int main() {
                 ++g_health.nav_dropped;
             } else {
                 if (g_out.step_event) g_link.send_step(sl::step_record(g_out));
-                if (++outputs % kPoseEvery == 0) g_link.send_pose(sl::pose_record(g_out));
+                if (++outputs % kPoseEvery == 0) g_link.send_pose_floor(sl::pose_floor_record(g_out));
             }
         } else {
             ++g_health.fusion_empty;
@@ -205,6 +222,11 @@ int main() {
             hr.imu_alive = alive;
             g_link.send_health(hr);
             g_link.send_loop(loop_record(array, t_us));
+            g_link.send_identity();
+        }
+        if (g_link.identity_generation() != identity_gen) {  // set over the link this frame
+            identity_gen = g_link.identity_generation();
+            g_emit.set_identity(g_link.identity(), g_link.config_source());
         }
         const std::uint32_t us = (board::cycle_counter() - c0) / cycles_per_us;
         if (us > g_health.max_frame_us) g_health.max_frame_us = us;
