@@ -8,7 +8,7 @@ set(_lcmpy ${CMAKE_BINARY_DIR}/lcmtypes/python)
 
 # firmware/protocol against the real clients: cantools against insole.dbc, python-can, can-utils
 # log2asc on a log from insole_can_testlog (label unit).
-set(_can_env "INSOLE_CAN_TESTLOG=$<TARGET_FILE:insole_can_testlog>;INSOLE_DBC=${INSOLE_DBC}")
+set(_can_env "INSOLE_CAN_TESTLOG=$<TARGET_FILE:insole_can_testlog>;INSOLE_DBC=${INSOLE_DBC};INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LCMTYPES_PY=${_lcmpy};${INSOLE_PYTHONPATH}")
 foreach(_t can_dbc can_log)
   add_test(NAME py_test_${_t} COMMAND ${_pytest} ${_py}/test_${_t}.py WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(py_test_${_t} PROPERTIES LABELS unit ENVIRONMENT "${_can_env}" TIMEOUT 300)

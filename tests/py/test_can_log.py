@@ -109,6 +109,9 @@ def test_cantools_decodes_every_frame_to_the_source_values(log, db):
     assert foreign == 1
     assert per_msg['INSOLE_POSE_POS'] == per_msg['INSOLE_POSE_ATT'] == per_msg['INSOLE_POSE_VEL'] > 1500
     assert per_msg['INSOLE_STEP'] >= 25 and per_msg['INSOLE_HEARTBEAT'] >= 30 and per_msg['INSOLE_CMD'] == 1
+    # INSOLE_FLOOR: one a second plus one per change (-1 .. 3 over 30 s); INSOLE_IDENTITY one a second.
+    assert per_msg['INSOLE_HEARTBEAT'] <= per_msg['INSOLE_FLOOR'] <= per_msg['INSOLE_HEARTBEAT'] + 8
+    assert per_msg['INSOLE_IDENTITY'] == per_msg['INSOLE_HEARTBEAT']
 
 
 def test_python_can_reads_the_log(log):
@@ -141,3 +144,102 @@ def test_log2asc_converts_the_log(log, tmp_path):
     assert len(rows) == len(expected)
     first = rows[0].split()
     assert first[2] == '180' and first[5] == '8'
+
+
+# ---- node ids and the host bridge (docs/protocol.md#can-node) ------------------------------------
+BIN = os.environ.get('INSOLE_BIN')
+
+
+def node_log(path, expected, nodes, out):
+    """The single-board log as sent by several boards at once: node n's ids carry n + 1 in bits
+    8..10 and its INSOLE_IDENTITY frames say (wearer, foot, n), encoded here with cantools."""
+    db = cantools.database.load_file(DBC)
+    ident = db.get_message_by_name('INSOLE_IDENTITY')
+    with open(path) as f:
+        lines = f.read().splitlines()
+    rows = []
+    for line, exp in zip(lines, expected):
+        ts, iface, cid, data = parse_line(line)
+        if exp['src'].get('foreign') or cid == 0x100:
+            continue
+        for node, (wearer, foot) in nodes.items():
+            nid = (cid & 0xFF) | ((node + 1) << 8)
+            d = data
+            if cid == ident.frame_id:
+                d = ident.encode({'wearer_id': wearer, 'foot': foot, 'config_source': 1, 'node': node})
+            rows.append('(%.6f) %s %03X#%s' % (ts, iface, nid, d.hex().upper()))
+    with open(out, 'w') as f:
+        f.write('\n'.join(rows) + '\n')
+
+
+def bridge(log_path, tmp_path, *extra):
+    if not BIN:
+        pytest.skip('INSOLE_BIN not set (run through ctest)')
+    from insole_tools import lcmtypes
+    import lcm
+    g = lcmtypes.load()
+    out = str(tmp_path / 'bridged.lcm')
+    r = subprocess.run([BIN, 'can2lcm', '--candump', log_path, '--speed', '0', '--lcm', 'file://%s?mode=w' % out]
+                       + list(extra), capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    print(r.stderr.strip())
+    chans = {}
+    for ev in lcm.EventLog(out, 'r'):
+        base = ev.channel.split('/')[0]
+        t = {'INSOLE_POSE': g.pose_t, 'INSOLE_STEP': g.step_t, 'INSOLE_HEALTH': g.health_t}[base]
+        chans.setdefault(ev.channel, []).append(t.decode(ev.data))
+    return chans, r.stderr
+
+
+def source_floors(expected):
+    """The floor of every pose epoch, from the source values: a FLOOR frame (sent on a change and
+    once a second) follows the POSE_VEL of its epoch; an epoch without one keeps the last floor."""
+    floors, cur = [], None
+    for e in expected:
+        if e['id'] == 0x183:
+            cur = floors[-1] = e['src']['floor']
+        elif e['id'] == 0x182:
+            floors.append(cur)
+    return floors
+
+
+def test_two_nodes_in_one_log_go_to_two_wearers_channels(log, tmp_path):
+    path, expected = log
+    two = str(tmp_path / 'two.log')
+    node_log(path, expected, {1: (7, 1), 2: (9, 2)}, two)
+    chans, err = bridge(two, tmp_path)
+    poses = sum(1 for e in expected if e['id'] == 0x182)
+    assert sorted(c for c in chans if c.startswith('INSOLE_POSE')) == ['INSOLE_POSE/7/L', 'INSOLE_POSE/9/R']
+    for ch, wid, foot in (('INSOLE_POSE/7/L', 7, 1), ('INSOLE_POSE/9/R', 9, 2)):
+        got = chans[ch]
+        assert len(got) == poses, ch  # none lost while the bridge waited for the identity frame
+        assert all(m.wearer_id == wid and m.foot == foot for m in got), ch
+        # the floor of every pose is the board's, 0 / 0 only before the first FLOOR frame
+        assert [m.floor for m in got] == source_floors(expected), ch
+        assert {round(m.floor_confidence, 3) for m in got} == {0.6, 0.7, 0.8}
+    assert len(chans['INSOLE_STEP/7/L']) == len(chans['INSOLE_STEP/9/R']) >= 25
+    assert 'node 1 is wearer 7 foot L' in err and 'node 2 is wearer 9 foot R' in err
+
+
+def test_host_flags_override_the_boards_identity(log, tmp_path):
+    path, expected = log
+    one = str(tmp_path / 'one.log')
+    node_log(path, expected, {1: (7, 1)}, one)
+    chans, _ = bridge(one, tmp_path, '--wearer', '12:Ortiz', '--foot', 'right')
+    assert [c for c in chans if c.startswith('INSOLE_POSE')] == ['INSOLE_POSE/12/R']
+    assert chans['INSOLE_POSE/12/R'][0].wearer_name == 'Ortiz'
+
+
+def test_a_log_from_before_node_ids_reads_as_before(log, tmp_path):
+    """A protocol-1 log: node 0's ids, no FLOOR or IDENTITY frames. Bare channels, floor 0 / 0."""
+    path, expected = log
+    old = str(tmp_path / 'old.log')
+    with open(path) as f:
+        lines = [l for l in f.read().splitlines() if parse_line(l)[2] not in (0x183, 0x1F1)]
+    with open(old, 'w') as f:
+        f.write('\n'.join(lines) + '\n')
+    chans, _ = bridge(old, tmp_path)
+    poses = sum(1 for e in expected if e['id'] == 0x182)
+    assert sorted(chans) == ['INSOLE_HEALTH', 'INSOLE_POSE', 'INSOLE_STEP']
+    assert len(chans['INSOLE_POSE']) == poses
+    assert all(m.wearer_id == 0 and m.floor == 0 and m.floor_confidence == 0 for m in chans['INSOLE_POSE'])

@@ -119,9 +119,14 @@ struct Out {
                   << ", \"time_reversals\": " << h.time_reversals
                   << ", \"reorthonormalizations\": " << h.reorthonormalizations;
             } else if (f.id == can::kIdHeartbeat) {
-                s << "\"hb_seq\": " << (hb_seq++ % 256) << ", \"mode\": " << int(o.mode) << ", \"protocol_version\": 1"
+                s << "\"hb_seq\": " << (hb_seq++ % 256) << ", \"mode\": " << int(o.mode) << ", \"protocol_version\": " << int(can::kProtocolVersion)
                   << ", \"stream_mask\": " << int(streamer.stream_mask()) << ", \"step_count\": " << o.step_count
                   << ", \"distance\": " << num(o.distance);
+            } else if (f.id == can::kIdFloor) {
+                s << "\"floor\": " << o.floor << ", \"floor_confidence\": " << num(o.floor_confidence)
+                  << ", \"pose_seq\": " << ((pose_seq - 1) % 256) << ", \"vertical_motion\": " << o.vertical_motion;
+            } else if (f.id == can::kIdIdentity) {
+                s << "\"wearer_id\": 0, \"foot\": 0, \"config_source\": 0, \"node\": 0";
             }
             emit(f, o.t_us, s.str());
         }
@@ -162,6 +167,8 @@ int main(int argc, char** argv) {
         for (std::int64_t t_us = 0; t_us <= static_cast<std::int64_t>(seconds * 1e6); t_us += dt_us) {
             o.t_us = t_us;
             walk.at(static_cast<double>(t_us) * 1e-6, o);
+            o.floor = static_cast<std::int16_t>(t_us / 7000000 - 1);  // -1, 0, 1, ...: a frame per change
+            o.floor_confidence = 0.6 + 0.1 * static_cast<double>(t_us / 7000000 % 3);
             o.step_event = false;
             if (o.stance && !was_stance) {
                 if (have_prev) {
