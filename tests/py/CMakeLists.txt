@@ -62,6 +62,16 @@ add_test(NAME py_test_serial_link
 set_tests_properties(py_test_serial_link PROPERTIES LABELS unit TIMEOUT 300 RESOURCE_LOCK pty
   ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LINK_TOOL=$<TARGET_FILE:insole_link_tool>")
 
+# The board's identity over the serial link: an emulated board on a pty (insole_link_tool board)
+# with a fake flash sector, `insole link set-identity`, `insole live --forward-pose` (label unit).
+if(TARGET insole_lcmtypes)
+  add_test(NAME py_test_board_identity
+    COMMAND ${INSOLE_PYTHON} -m pytest -q -rs -s -p no:cacheprovider ${_py}/test_board_identity.py
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(py_test_board_identity PROPERTIES LABELS unit TIMEOUT 300 RESOURCE_LOCK pty
+    ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LINK_TOOL=$<TARGET_FILE:insole_link_tool>;INSOLE_LCMTYPES_PY=${_lcmpy};${INSOLE_PYTHONPATH}")
+endif()
+
 # The shared gait-statistics definition of tools/gait-stats, label unit.
 if(EXISTS ${INSOLE_PYTHON})
   add_test(NAME py_test_gait_stats COMMAND ${_pytest} ${_py}/test_gait_stats.py)
