@@ -72,6 +72,14 @@ if(TARGET insole_lcmtypes)
     ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LINK_TOOL=$<TARGET_FILE:insole_link_tool>;INSOLE_LCMTYPES_PY=${_lcmpy};${INSOLE_PYTHONPATH}")
 endif()
 
+# The floor on the board's CAN and serial outputs, end to end on the simulated building (label unit,
+# about 20 s): insole_replay_ref run-raw -> candump / PoseFloor stream -> can2lcm, against the navigator.
+if(TARGET insole_lcmtypes AND NOT INSOLE_CORE_ONLY AND NOT INSOLE_SANITIZE)  # insole_replay_ref: tests/qemu
+  add_test(NAME py_test_floor_outputs COMMAND ${_pytest} -s ${_py}/test_floor_outputs.py WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(py_test_floor_outputs PROPERTIES LABELS unit TIMEOUT 600
+    ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LINK_TOOL=$<TARGET_FILE:insole_link_tool>;INSOLE_REPLAY_REF=$<TARGET_FILE:insole_replay_ref>;INSOLE_LCMTYPES_PY=${_lcmpy};${INSOLE_PYTHONPATH}")
+endif()
+
 # The shared gait-statistics definition of tools/gait-stats, label unit.
 if(EXISTS ${INSOLE_PYTHON})
   add_test(NAME py_test_gait_stats COMMAND ${_pytest} ${_py}/test_gait_stats.py)

@@ -2,10 +2,14 @@
 // Navigator<float> on it (the reference), and compares two pose files.
 //
 //   insole_replay_ref make  -o imu.bin [--seconds 60] [--seed 1] | --recording rec.lcm
-//   insole_replay_ref run   imu.bin -o ref_pose.bin [--candump ref.candump]
+//   insole_replay_ref run   imu.bin -o ref_pose.bin [--candump ref.candump] [--floors F.csv] [--serial S.bin]
+//       --floors: the navigator's floor estimate of every output (t_us,floor,floor_confidence);
+//       --serial: the board's serial pose stream of the same run (framed PoseFloor records, one
+//       every 8th output as the heel and QEMU stream images send them), for the end-to-end floor check
 //   insole_replay_ref compare ref_pose.bin qemu_pose.bin [--tolerance-m 0.001] [--bit-identical]
 // Exit codes: 0 ok, 1 comparison above tolerance, 2 bad arguments, 3 bad input.
 #include "insole/app/replay_emit.hpp"
+#include "insole/protocol/board_link.hpp"
 #include "insole/app/replay_step.hpp"
 #include "insole/protocol/candump.hpp"
 #include "insole/protocol/raw_stream_file.hpp"
@@ -29,8 +33,9 @@ using namespace insole::protocol::replay;
 
 int usage(std::ostream& out = std::cerr, int code = 2) {
     out << "usage: insole_replay_ref make -o IMU.bin [--seconds N] [--seed N] [--recording REC.lcm]\n"
-                 "       insole_replay_ref run IMU.bin -o POSE.bin [--candump OUT.candump]\n"
-                 "       insole_replay_ref run-raw RAW.bin -o POSE.bin   (the benchmark image's 8-IMU pipeline)\n"
+                 "       insole_replay_ref run IMU.bin -o POSE.bin [--candump OUT.candump] [--floors F.csv] [--serial S.bin]\n"
+                 "       insole_replay_ref run-raw RAW.bin -o POSE.bin [--candump C] [--floors F.csv] [--serial S.bin]\n"
+                 "                 (the benchmark image's 8-IMU pipeline)\n"
                  "       insole_replay_ref compare A.bin B.bin [--tolerance-m M] [--bit-identical]\n";
     return code;
 }
@@ -126,12 +131,42 @@ private:
     insole::protocol::CandumpWriter w_;
 };
 
+// --floors and --serial of run / run-raw: the navigator's floor of every accepted output, and the
+// serial pose stream the boards send (a PoseFloor record every 8th accepted output).
+class BoardOutputs {
+public:
+    BoardOutputs(const std::string& floors_path, const std::string& serial_path) {
+        if (!floors_path.empty()) {
+            floors_.open(floors_path);
+            floors_ << "t_us,floor,floor_confidence\n";
+        }
+        if (!serial_path.empty()) serial_.open(serial_path, std::ios::binary);
+    }
+    void on_record(const insole::nav::NavOutput<float>& o, const PoseRecord& p) {
+        namespace sl = insole::protocol::link;
+        if ((p.flags & kPoseAccepted) == 0) return;
+        if (floors_.is_open()) floors_ << o.t_us << ',' << o.floor << ',' << o.floor_confidence << '\n';
+        if (serial_.is_open() && ++accepted_ % 8 == 0) {
+            std::uint8_t buf[sl::kMaxEncoded];
+            const std::size_t n = sl::frame(sl::RecordType::PoseFloor, seq_++, sl::pose_floor_record(o), buf, sizeof buf);
+            serial_.write(reinterpret_cast<const char*>(buf), static_cast<std::streamsize>(n));
+        }
+    }
+
+private:
+    std::ofstream floors_, serial_;
+    std::uint16_t seq_ = 0;
+    std::uint64_t accepted_ = 0;
+};
+
 int cmd_run(int argc, char** argv) {
-    std::string in, out, candump;
+    std::string in, out, candump, floors_path, serial_path;
     for (int i = 0; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "-o" && i + 1 < argc) out = argv[++i];
         else if (a == "--candump" && i + 1 < argc) candump = argv[++i];
+        else if (a == "--floors" && i + 1 < argc) floors_path = argv[++i];
+        else if (a == "--serial" && i + 1 < argc) serial_path = argv[++i];
         else if (in.empty()) in = a;
         else return usage();
     }
@@ -149,6 +184,7 @@ int cmd_run(int argc, char** argv) {
         bus = std::make_unique<CandumpBus>(candump);
         emitter = std::make_unique<CanEmitter>(*bus);
     }
+    BoardOutputs outs(floors_path, serial_path);
     LoopHealth loop;
     for (std::uint32_t k = 0; k < h.record_count; ++k) {
         ImuRecord r;
@@ -156,6 +192,7 @@ int cmd_run(int argc, char** argv) {
         const PoseRecord p = replay_step(nav, r, state);
         encode(p, poses.data() + std::size_t(k) * kRecordSize);
         if (emitter) replay_emit(*emitter, nav, state, p, loop);
+        outs.on_record(state, p);
     }
     if (bus) bus->close();
     FileHeader oh = h;
@@ -169,10 +206,13 @@ int cmd_run(int argc, char** argv) {
 // The benchmark image's pipeline on the host: INSRAW02 raw frames -> ArrayFusion<float> ->
 // Navigator<float> -> pose records (raw_replay_step, the same code).
 int cmd_run_raw(int argc, char** argv) {
-    std::string in, out;
+    std::string in, out, candump, floors_path, serial_path;
     for (int i = 0; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "-o" && i + 1 < argc) out = argv[++i];
+        else if (a == "--candump" && i + 1 < argc) candump = argv[++i];
+        else if (a == "--floors" && i + 1 < argc) floors_path = argv[++i];
+        else if (a == "--serial" && i + 1 < argc) serial_path = argv[++i];
         else if (in.empty()) in = a;
         else return usage();
     }
@@ -202,6 +242,14 @@ int cmd_run_raw(int argc, char** argv) {
     insole::nav::NavOutput<float> state;
     insole::nav::ImuSample<float> fused;
     std::vector<std::uint8_t> poses(std::size_t(h.record_count) * kRecordSize);
+    std::unique_ptr<CandumpBus> bus;
+    std::unique_ptr<CanEmitter> emitter;
+    if (!candump.empty()) {
+        bus = std::make_unique<CandumpBus>(candump);
+        emitter = std::make_unique<CanEmitter>(*bus);
+    }
+    BoardOutputs outs(floors_path, serial_path);
+    LoopHealth loop;
     const std::uint8_t* rec = all.data() + kHeaderSize + kFusionBlockSize;
     for (std::uint32_t k = 0; k < h.record_count; ++k, rec += sl::kRawPayload) {
         sl::RawRecord r;
@@ -211,7 +259,10 @@ int cmd_run_raw(int argc, char** argv) {
         }
         const PoseRecord p = raw_replay_step(fusion, nav, to_nav_frame(r, r.t_us, r.frame), fused, state);
         encode(p, poses.data() + std::size_t(k) * kRecordSize);
+        if (emitter) replay_emit(*emitter, nav, state, p, loop);
+        outs.on_record(state, p);
     }
+    if (bus) bus->close();
     FileHeader oh;
     std::memcpy(oh.magic, kPoseMagic, 8);
     oh.record_count = h.record_count;
