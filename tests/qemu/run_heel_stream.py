@@ -58,16 +58,35 @@ def main():
     qemu, log, pty, _ = start_qemu(a, elf, work, semihost=False, icount='shift=0,sleep=off')
     cap = os.path.join(work, 'heel.rec')
     t0 = time.time()
+    ident = []
     try:
         rec = subprocess.run([a.insole, 'record', '--serial', pty[0], '-o', cap, '--max-wait', '5', '--check-nak',
                               '--stream', 'both', '--duration', str(a.seconds)],
                              capture_output=True, text=True, timeout=120)
+        # The config sector's real path (hal/stm32f4 flash.cpp, sector 11) under QEMU, whose flash
+        # controller is not modelled: the sector reads as zeros (not erased, no magic) and a write
+        # does not land. The board must say both, and keep running.
+        for args in (['show-identity'], ['set-identity', '--wearer', '7:Baker', '--foot', 'left'], ['show-identity']):
+            ident.append(subprocess.run([a.insole, 'link'] + args + ['--serial', pty[0]], capture_output=True,
+                                        text=True, timeout=60))
     finally:
         wall = time.time() - t0
         qemu.kill()  # the heel image never exits
         qemu.wait(timeout=30)
     err = rec.stderr.strip()
     print(err)
+    for r in ident:
+        print('insole link: exit %d: %s %s' % (r.returncode, r.stdout.strip(), r.stderr.strip()))
+    if len(ident) != 3:
+        fail('the identity commands did not run')
+    if ident[0].returncode != 0 or '(corrupt config sector, defaults)' not in ident[0].stdout or \
+            not ident[0].stdout.startswith("wearer 0 ''"):
+        fail('the boot identity under QEMU is not "unknown wearer, corrupt config sector"')
+    if ident[1].returncode != 1 or "refused field 'flash'" not in ident[1].stderr:
+        fail('the sector write under QEMU was not reported as failed')
+    if ident[2].returncode != 0 or not ident[2].stdout.startswith("wearer 7 'Baker' foot L, CAN node 1 (set over the "
+                                                                   "link, not saved"):
+        fail('the identity set over the link is not in force (unsaved) after the failed write')
     if rec.returncode != 0:
         fail('insole record exited %d' % rec.returncode)
     summary = err.splitlines()[-1]
