@@ -131,19 +131,29 @@ private:
     insole::protocol::CandumpWriter w_;
 };
 
-// --floors and --serial of run / run-raw: the navigator's floor of every accepted output, and the
-// serial pose stream the boards send (a PoseFloor record every 8th accepted output).
+// --candump, --floors and --serial of run / run-raw: the board's CAN output, the navigator's floor
+// of every accepted output, and the serial pose stream the boards send (a PoseFloor record every
+// 8th accepted output).
 class BoardOutputs {
 public:
-    BoardOutputs(const std::string& floors_path, const std::string& serial_path) {
+    BoardOutputs(const std::string& candump, const std::string& floors_path, const std::string& serial_path) {
+        if (!candump.empty()) {
+            bus_ = std::make_unique<CandumpBus>(candump);
+            emitter_ = std::make_unique<CanEmitter>(*bus_);
+        }
         if (!floors_path.empty()) {
             floors_.open(floors_path);
             floors_ << "t_us,floor,floor_confidence\n";
         }
         if (!serial_path.empty()) serial_.open(serial_path, std::ios::binary);
     }
-    void on_record(const insole::nav::NavOutput<float>& o, const PoseRecord& p) {
+    ~BoardOutputs() {
+        if (bus_) bus_->close();
+    }
+    void on_record(const insole::nav::Navigator<float>& nav, const insole::nav::NavOutput<float>& o,
+                   const PoseRecord& p) {
         namespace sl = insole::protocol::link;
+        if (emitter_) replay_emit(*emitter_, nav, o, p, loop_);
         if ((p.flags & kPoseAccepted) == 0) return;
         if (floors_.is_open()) floors_ << o.t_us << ',' << o.floor << ',' << o.floor_confidence << '\n';
         if (serial_.is_open() && ++accepted_ % 8 == 0) {
@@ -154,6 +164,9 @@ public:
     }
 
 private:
+    std::unique_ptr<CandumpBus> bus_;
+    std::unique_ptr<CanEmitter> emitter_;
+    LoopHealth loop_;
     std::ofstream floors_, serial_;
     std::uint16_t seq_ = 0;
     std::uint64_t accepted_ = 0;
@@ -178,23 +191,15 @@ int cmd_run(int argc, char** argv) {
     insole::nav::Navigator<float> nav(cfg, static_cast<double>(h.rate_mhz) * 1e-3);
     insole::nav::NavOutput<float> state;
     std::vector<std::uint8_t> poses(body.size());
-    std::unique_ptr<CandumpBus> bus;
-    std::unique_ptr<CanEmitter> emitter;
-    if (!candump.empty()) {
-        bus = std::make_unique<CandumpBus>(candump);
-        emitter = std::make_unique<CanEmitter>(*bus);
-    }
-    BoardOutputs outs(floors_path, serial_path);
-    LoopHealth loop;
+    auto outs = std::make_unique<BoardOutputs>(candump, floors_path, serial_path);
     for (std::uint32_t k = 0; k < h.record_count; ++k) {
         ImuRecord r;
         decode(body.data() + std::size_t(k) * kRecordSize, r);
         const PoseRecord p = replay_step(nav, r, state);
         encode(p, poses.data() + std::size_t(k) * kRecordSize);
-        if (emitter) replay_emit(*emitter, nav, state, p, loop);
-        outs.on_record(state, p);
+        outs->on_record(nav, state, p);
     }
-    if (bus) bus->close();
+    outs.reset();  // the candump log closed
     FileHeader oh = h;
     std::memcpy(oh.magic, kPoseMagic, 8);
     if (!write_file(out, oh, poses)) return 3;
@@ -242,14 +247,7 @@ int cmd_run_raw(int argc, char** argv) {
     insole::nav::NavOutput<float> state;
     insole::nav::ImuSample<float> fused;
     std::vector<std::uint8_t> poses(std::size_t(h.record_count) * kRecordSize);
-    std::unique_ptr<CandumpBus> bus;
-    std::unique_ptr<CanEmitter> emitter;
-    if (!candump.empty()) {
-        bus = std::make_unique<CandumpBus>(candump);
-        emitter = std::make_unique<CanEmitter>(*bus);
-    }
-    BoardOutputs outs(floors_path, serial_path);
-    LoopHealth loop;
+    auto outs = std::make_unique<BoardOutputs>(candump, floors_path, serial_path);
     const std::uint8_t* rec = all.data() + kHeaderSize + kFusionBlockSize;
     for (std::uint32_t k = 0; k < h.record_count; ++k, rec += sl::kRawPayload) {
         sl::RawRecord r;
@@ -259,10 +257,9 @@ int cmd_run_raw(int argc, char** argv) {
         }
         const PoseRecord p = raw_replay_step(fusion, nav, to_nav_frame(r, r.t_us, r.frame), fused, state);
         encode(p, poses.data() + std::size_t(k) * kRecordSize);
-        if (emitter) replay_emit(*emitter, nav, state, p, loop);
-        outs.on_record(state, p);
+        outs->on_record(nav, state, p);
     }
-    if (bus) bus->close();
+    outs.reset();  // the candump log closed
     FileHeader oh;
     std::memcpy(oh.magic, kPoseMagic, 8);
     oh.record_count = h.record_count;
