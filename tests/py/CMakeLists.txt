@@ -8,7 +8,7 @@ set(_lcmpy ${CMAKE_BINARY_DIR}/lcmtypes/python)
 
 # firmware/protocol against the real clients: cantools against insole.dbc, python-can, can-utils
 # log2asc on a log from insole_can_testlog (label unit).
-set(_can_env "INSOLE_CAN_TESTLOG=$<TARGET_FILE:insole_can_testlog>;INSOLE_DBC=${INSOLE_DBC}")
+set(_can_env "INSOLE_CAN_TESTLOG=$<TARGET_FILE:insole_can_testlog>;INSOLE_DBC=${INSOLE_DBC};INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LCMTYPES_PY=${_lcmpy};${INSOLE_PYTHONPATH}")
 foreach(_t can_dbc can_log)
   add_test(NAME py_test_${_t} COMMAND ${_pytest} ${_py}/test_${_t}.py WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(py_test_${_t} PROPERTIES LABELS unit ENVIRONMENT "${_can_env}" TIMEOUT 300)
@@ -61,6 +61,24 @@ add_test(NAME py_test_serial_link
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(py_test_serial_link PROPERTIES LABELS unit TIMEOUT 300 RESOURCE_LOCK pty
   ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LINK_TOOL=$<TARGET_FILE:insole_link_tool>")
+
+# The board's identity over the serial link: an emulated board on a pty (insole_link_tool board)
+# with a fake flash sector, `insole link set-identity`, `insole live --forward-pose` (label unit).
+if(TARGET insole_lcmtypes)
+  add_test(NAME py_test_board_identity
+    COMMAND ${INSOLE_PYTHON} -m pytest -q -rs -s -p no:cacheprovider ${_py}/test_board_identity.py
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(py_test_board_identity PROPERTIES LABELS unit TIMEOUT 300 RESOURCE_LOCK pty
+    ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LINK_TOOL=$<TARGET_FILE:insole_link_tool>;INSOLE_LCMTYPES_PY=${_lcmpy};${INSOLE_PYTHONPATH}")
+endif()
+
+# The floor on the board's CAN and serial outputs, end to end on the simulated building (label unit,
+# about 20 s): insole_replay_ref run-raw -> candump / PoseFloor stream -> can2lcm, against the navigator.
+if(TARGET insole_lcmtypes AND NOT INSOLE_CORE_ONLY AND NOT INSOLE_SANITIZE)  # insole_replay_ref: tests/qemu
+  add_test(NAME py_test_floor_outputs COMMAND ${_pytest} -s ${_py}/test_floor_outputs.py WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(py_test_floor_outputs PROPERTIES LABELS unit TIMEOUT 600
+    ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LINK_TOOL=$<TARGET_FILE:insole_link_tool>;INSOLE_REPLAY_REF=$<TARGET_FILE:insole_replay_ref>;INSOLE_LCMTYPES_PY=${_lcmpy};${INSOLE_PYTHONPATH}")
+endif()
 
 # The shared gait-statistics definition of tools/gait-stats, label unit.
 if(EXISTS ${INSOLE_PYTHON})
