@@ -13,11 +13,20 @@ wearer (and per wearer and foot); the target is <= 0.1 % for every wearer.
         --crew DIR     an `insole crew-sim` output folder (crew.lcmlog); made with
                        `insole crew-sim 40 -o DIR --seed 1` when it does not exist
         --duration S   seconds of real time to play (default 600); the log's first S seconds
+        --priority P   run lcm-logplayer, lcm-logger and the monitor at raised priority: 'fifo'
+                       (SCHED_FIFO 10 with chrt), 'nice' (nice -n -15) or 'none' (default); needs root.
+                       Stock lcm-logger (1.3) keeps LCM's default queue of 30 messages per
+                       subscription, about 7 ms of a 4 000 message/s crew: a logger that waits longer
+                       than that for a processor drops messages in its own process (the kernel's UDP
+                       counters show none dropped). On a computer shared with builds that is most of
+                       the loss; the priority says the bus is fine when the receiver gets its share.
+        --monitor-cpu F  hold the monitor to a fraction F of one processor (a SIGSTOP/SIGCONT duty
+                       cycle, as cpulimit does) to show that its latency stays bounded when starved
 
-The monitor's publish-to-draw latency is the commander's view's figure: when `tools/monitor`
-offers `--headless --stats-json F`, it runs on the truck side too and its JSON is printed;
-otherwise that part is skipped with a message. Exit 0 when every wearer's loss is <= 0.1 %, 1
-otherwise, 2 when the namespaces cannot be made (root and iproute2 needed).
+The monitor (`tools/monitor --stats-json F`, headless, a frame every 0.1 s) runs on the truck side
+too: its publish-to-draw latency, frame rate and the messages it missed are printed (`--no-monitor`
+leaves it out). Exit 0 when every wearer's loss is <= 0.1 % and the
+monitor's p95 latency <= 200 ms, 1 otherwise, 2 when the namespaces cannot be made (root and iproute2 needed).
 """
 import argparse
 import json
@@ -38,6 +47,8 @@ from insole_tools import lcmtypes  # noqa: E402
 GROUP = '239.255.76.67'
 URL = 'udpm://%s:7667?ttl=1' % GROUP
 TARGET_PCT = 0.1
+LATENCY_TARGET_MS = 200.0
+PRIORITY = {'none': [], 'nice': ['nice', '-n', '-15'], 'fifo': ['chrt', '-f', '10']}
 
 
 def sh(*cmd, check=True):
@@ -99,6 +110,44 @@ def events_by_channel(path, end_us=None):
     return out
 
 
+def read_int(path, default):
+    try:
+        with open(path) as f:
+            return int(f.read().split()[0])
+    except (OSError, ValueError, IndexError):
+        return default
+
+
+class Throttle:
+    """Hold a process (its session) to a fraction of one processor, as cpulimit does: SIGSTOP for
+    (1 - F) and SIGCONT for F of every 100 ms, from a thread of this script."""
+
+    PERIOD_S = 0.1
+
+    def __init__(self, pid, fraction):
+        import threading
+        self.pgid, self.fraction, self.done = os.getpgid(pid), fraction, threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self.done.is_set():
+            os.killpg(self.pgid, signal.SIGCONT)
+            time.sleep(self.PERIOD_S * self.fraction)
+            if self.done.is_set():
+                break
+            os.killpg(self.pgid, signal.SIGSTOP)
+            time.sleep(self.PERIOD_S * (1.0 - self.fraction))
+        try:
+            os.killpg(self.pgid, signal.SIGCONT)
+        except ProcessLookupError:
+            pass
+
+    def stop(self):
+        self.done.set()
+        self.thread.join()
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--crew', required=True, help='insole crew-sim output folder')
@@ -106,7 +155,14 @@ def main(argv=None):
     ap.add_argument('--out', help='folder for the received log and the figures (default: --crew)')
     ap.add_argument('--bin', default=os.path.join(REPO, 'build', 'host', 'bin', 'insole'))
     ap.add_argument('--wearers', type=int, default=40, help='crew size when the crew must be made (default 40)')
+    ap.add_argument('--priority', choices=sorted(PRIORITY), default='none',
+                    help='run the player, the logger and the monitor at raised priority (default none)')
+    ap.add_argument('--no-monitor', action='store_true', help='leave the monitor out (transport only)')
+    ap.add_argument('--monitor-cpu', type=float, metavar='F',
+                    help='hold the monitor to this fraction of a processor (0 < F < 1)')
     a = ap.parse_args(argv)
+    if a.monitor_cpu is not None and not 0.0 < a.monitor_cpu < 1.0:
+        ap.error('--monitor-cpu must be in (0, 1)')
     if os.geteuid() != 0 or not shutil.which('ip'):
         print('crew_load: network namespaces need root and iproute2', file=sys.stderr)
         return 2
@@ -133,24 +189,34 @@ def main(argv=None):
         return 2
     monitor_stats = None
     udp = {}
+    prio = PRIORITY[a.priority]
+    # the receive buffer the sockets ask for: the kernel's cap (net.core.rmem_max, which a network
+    # namespace can read but not raise), so that a receiver that waits for a processor loses nothing
+    # in the kernel for as long as possible (about a second of the crew at 4 MB)
+    rcvbuf = read_int('/proc/sys/net/core/rmem_max', 8388608)
+    rx_url = URL + '&recv_buf_size=%d' % rcvbuf
+    throttle = None
     try:
-        logger = subprocess.Popen(ns.exec(ns.truck) + ['lcm-logger', '-q', '--lcm-url=' + URL + '&recv_buf_size=8388608',
-                                                       '-c', 'INSOLE_(POSE|STEP|HEALTH)/.*', '-f', got_log],
+        logger = subprocess.Popen(ns.exec(ns.truck) + prio + ['lcm-logger', '-q', '--lcm-url=' + rx_url,
+                                                              '-c', 'INSOLE_(POSE|STEP|HEALTH)/.*', '-f', got_log],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         mon = None
-        mon_help = subprocess.run([os.path.join(REPO, 'tools', 'monitor'), '--help'], capture_output=True, text=True)
-        if '--headless' in mon_help.stdout and '--stats-json' in mon_help.stdout:
+        if not a.no_monitor:
             monitor_stats = os.path.join(out, 'monitor_stats.json')
-            mon = subprocess.Popen(ns.exec(ns.truck) + [os.path.join(REPO, 'tools', 'monitor'), '--headless', '--lcm',
-                                                        URL, '--stats-json', monitor_stats, '--duration',
-                                                        str(a.duration + 5)],
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        else:
-            print('crew_load: tools/monitor has no --headless --stats-json: the publish-to-draw latency is not '
-                  'measured here (the commander\'s view reports it)', file=sys.stderr)
+            if os.path.exists(monitor_stats):
+                os.remove(monitor_stats)
+            mon = subprocess.Popen(ns.exec(ns.truck) + prio + [
+                os.path.join(REPO, 'tools', 'monitor'), '--lcm', rx_url, '--stats-json', monitor_stats,
+                '--latency-ref', 'first', '--duration', str(a.duration + 3), '--ready'],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+            line = mon.stderr.readline()
+            if 'listening' not in line:
+                raise RuntimeError('the monitor did not start: ' + line + mon.stderr.read())
+            if a.monitor_cpu:
+                throttle = Throttle(mon.pid, a.monitor_cpu)
         time.sleep(1.0)
         t0 = time.time()
-        player = subprocess.Popen(ns.exec(ns.hub) + ['lcm-logplayer', '--lcm-url=' + URL, '--speed=1', crew_log],
+        player = subprocess.Popen(ns.exec(ns.hub) + prio + ['lcm-logplayer', '--lcm-url=' + URL, '--speed=1', crew_log],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         try:
             player.wait(timeout=a.duration)
@@ -169,8 +235,12 @@ def main(argv=None):
         except subprocess.TimeoutExpired:
             logger.kill()
             logger.wait(timeout=10)
+        if throttle is not None:
+            throttle.stop()
         if mon is not None:
-            mon.wait(timeout=60)
+            mon_out, mon_err = mon.communicate(timeout=120)
+            if mon.returncode != 0:
+                print('crew_load: the monitor failed (exit %d): %s' % (mon.returncode, mon_err[-2000:]), file=sys.stderr)
         udp = {}  # the receiving side's kernel UDP counters: drops at a full socket buffer
         for ns_name, side in ((ns.truck, 'truck'), (ns.hub, 'hub')):
             lines = [l.split() for l in sh(*ns.exec(ns_name), 'cat', '/proc/net/snmp').stdout.splitlines()
@@ -212,7 +282,8 @@ def main(argv=None):
            'messages_per_s': round(rate, 1), 'target_pct': TARGET_PCT,
            'per_wearer': {str(k): {'sent': v[0], 'lost': v[1]} for k, v in sorted(per_wearer.items())},
            'received_span_s': round(last_rx_us * 1e-6, 1),
-           'udp_truck': udp.get('truck', {}), 'udp_hub': udp.get('hub', {})}
+           'udp_truck': udp.get('truck', {}), 'udp_hub': udp.get('hub', {}),
+           'priority': a.priority, 'recv_buf_size': rcvbuf, 'monitor_cpu': a.monitor_cpu}
     if monitor_stats and os.path.isfile(monitor_stats):
         with open(monitor_stats) as f:
             fig['monitor'] = json.load(f)
@@ -224,13 +295,25 @@ def main(argv=None):
              worst[1], worst[0], TARGET_PCT))
     for side in ('truck', 'hub'):
         u = udp.get(side, {})
-        print('crew_load: %s side UDP: %s datagrams in, %s receive-buffer errors, %s send-buffer errors'
-              % (side, u.get('InDatagrams'), u.get('RcvbufErrors'), u.get('SndbufErrors')))
+        print('crew_load: %s side UDP: %s datagrams out, %s in, %s in errors, %s receive-buffer errors, '
+              '%s send-buffer errors' % (side, u.get('OutDatagrams'), u.get('InDatagrams'), u.get('InErrors'),
+                                         u.get('RcvbufErrors'), u.get('SndbufErrors')))
     for wid, (s, l) in sorted(per_wearer.items()):
         print('  wearer %3d: %7d sent, %5d lost (%.4f %%)' % (wid, s, l, 100.0 * l / s if s else 0.0))
+    ok = worst[0] <= TARGET_PCT and total_sent > 0
     if 'monitor' in fig:
-        print('crew_load: monitor stats: %s' % json.dumps(fig['monitor']))
-    return 0 if worst[0] <= TARGET_PCT and total_sent > 0 else 1
+        m = fig['monitor']
+        print('crew_load: monitor stats: %s' % json.dumps(m))
+        print('crew_load: monitor: publish-to-draw latency p50 %s ms, p95 %s ms (target <= %.0f ms), max %s ms over '
+              '%s messages; %s frames (%s a second), draw p95 %s ms; missed %s poses, socket drops %s'
+              % (m.get('latency_p50_ms'), m.get('latency_p95_ms'), LATENCY_TARGET_MS, m.get('latency_max_ms'),
+                 m.get('messages'), m.get('frames'), m.get('frames_per_s'), m.get('draw_p95_ms'),
+                 m.get('poses_missed'), m.get('socket_drops')))
+        ok = ok and m.get('latency_p95_ms') is not None and m['latency_p95_ms'] <= LATENCY_TARGET_MS
+    elif not a.no_monitor:
+        print('crew_load: the monitor wrote no figures', file=sys.stderr)
+        ok = False
+    return 0 if ok else 1
 
 
 if __name__ == '__main__':

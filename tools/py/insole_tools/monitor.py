@@ -21,7 +21,9 @@ import math
 import os
 import struct
 import sys
+import threading
 import time
+from collections import deque
 
 from . import alerts as al
 from . import lcmtypes
@@ -39,6 +41,13 @@ PALETTE = ['#1f77b4', '#ff7f0e', '#2ca02c', '#9467bd', '#8c564b', '#e377c2', '#b
            '#393b79', '#637939', '#8c6d31', '#7b4173', '#3182bd', '#e6550d', '#31a354', '#756bb1']
 RATE_WINDOW_S = 5.0
 QUEUE_CAPACITY = 100000  # messages held by LCM for the subscription (its default: 30)
+# The live view's receiver thread drains LCM continuously, so its queue need only cover the
+# moments the thread waits for the interpreter (a frame being rendered): 0.5 s of an 80-stream
+# crew. What does not fit is dropped by LCM, never queued as a backlog, and shows as poses missed.
+LIVE_QUEUE_CAPACITY = 2000
+LIVE_TRACK_HZ = 5.0   # live view: poses kept per track and second for the drawn track (the latest always)
+MIN_IDLE_S = 0.005  # live view: the least time between two frames, left to the receiver thread
+LIVE_HEARD_S = 2 * RATE_WINDOW_S  # live view: receive times kept per track for the link rate
 PLOT_POINTS = 2000  # per track on the plan
 
 
@@ -127,6 +136,11 @@ class Track:
         self.heard = []    # receive time of every message of this track
         self.health = []   # (recv, health message)
         self.current_types = True
+        self.last = None   # the newest pose row (the live view keeps rows at a bounded rate)
+        self.t_kept = None  # board time of the newest row kept
+        self.pose_t = deque()  # board times of the poses of the last RATE_WINDOW_S (live view)
+        self.t_prev, self.period, self.missed = None, None, 0  # pose stream gaps: poses missed
+        self.dts, self.n_dt, self.last_gap = deque(maxlen=64), 0, 0
         self.en = None     # numpy (east, north) of every pose, grown by doubling: the live view's track
         self.n_en = 0
 
@@ -158,8 +172,14 @@ class Monitor:
     ingest() with the log's times (`lc` None)."""
 
     def __init__(self, lc, max_points=200000, alert_config=None, clock=time.monotonic, publish_alerts=True,
-                 latency=None):
+                 latency=None, track_hz=None, queue_capacity=QUEUE_CAPACITY):
+        """track_hz: keep a track's poses at most this often (board time; the newest pose, the alerts
+        and the counters see every one), None: every pose (a replay, which scrubs by pose)."""
         self.dec = Decoder()
+        self.track_hz = track_hz
+        self.lock = threading.RLock()  # the receiver thread's ingest against a frame's tick and copy
+        self.receiver = None
+        self.poses_missed = 0
         self.lc, self.clock, self.max_points = lc, clock, max_points
         self.tracks = {}     # (wid, foot) -> Track
         self.detector = []   # (t_s, shoe_stat, shoe_threshold) of the anonymous wearer
@@ -175,11 +195,37 @@ class Monitor:
         if self.sub is not None:
             # LCM queues at most 30 messages per subscription by default and drops the rest: a crew
             # of 80 streams at 50 Hz is 4 000 messages a second, a frame of 0.1 s is 400 of them
-            self.sub.set_queue_capacity(QUEUE_CAPACITY)
+            self.sub.set_queue_capacity(queue_capacity)
 
     # --- input ---------------------------------------------------------------------------------------
     def _on_message(self, channel, data):
-        self.ingest(channel, data, self.clock())
+        with self.lock:
+            self.ingest(channel, data, self.clock())
+
+    def start_receiver(self):
+        """Drain the bus on a thread of its own: every message is decoded into the bounded state
+        (the newest pose, the alert engine, the track at track_hz) as it comes, whatever the frames
+        cost; a frame copies that state under self.lock and draws without it."""
+        if self.receiver is not None:
+            return
+        # a thread waiting for the interpreter waits up to the switch interval (5 ms by default)
+        # each time it comes back from the socket; 1 ms keeps the receiver's share when a frame is long
+        sys.setswitchinterval(0.001)
+        stop = threading.Event()
+
+        def run():
+            while not stop.is_set():
+                self.lc.handle_timeout(50)
+        t = threading.Thread(target=run, name='monitor-receiver', daemon=True)
+        self.receiver = (t, stop)
+        t.start()
+
+    def stop_receiver(self):
+        if self.receiver is not None:
+            t, stop = self.receiver
+            stop.set()
+            t.join(timeout=2.0)
+            self.receiver = None
 
     def poll(self):
         """Handle every message LCM holds for us now (its own thread drains the socket into the
@@ -219,6 +265,8 @@ class Monitor:
                 self.engine.step(recv_s, wid, tr.name, foot, m.t_us * 1e-6)
             tr.current_types &= current
             tr.heard.append(recv_s)
+            if self.track_hz and len(tr.heard) > 64 and tr.heard[0] < recv_s - LIVE_HEARD_S:
+                del tr.heard[:bisect.bisect_left(tr.heard, recv_s - LIVE_HEARD_S)]
         except Exception:  # noqa: BLE001 - any decode failure is a counted malformed message
             self.malformed[channel] = self.malformed.get(channel, 0) + 1
             return
@@ -236,9 +284,17 @@ class Monitor:
         floor, conf = (m.floor, m.floor_confidence) if current else (0, 0.0)
         row = v + (bool(m.stance), bool(m.qsf), m.distance_m, m.step_count,
                    math.degrees(sig) if sig is not None else None, floor, conf if math.isfinite(conf) else 0.0)
-        tr.recv.append(recv_s)
-        tr.rows.append(row)
-        tr.add_en(row[2], row[1])
+        self._gap(tr, t)
+        tr.last = row
+        if self.track_hz:
+            tr.pose_t.append(t)
+            while tr.pose_t[0] < t - RATE_WINDOW_S or tr.pose_t[0] > t:  # (a board restart: t fell)
+                tr.pose_t.popleft()
+        if self.track_hz is None or tr.t_kept is None or not (0.0 <= t - tr.t_kept < 1.0 / self.track_hz):
+            tr.t_kept = t
+            tr.recv.append(recv_s)
+            tr.rows.append(row)
+            tr.add_en(row[2], row[1])
         if len(tr.rows) > self.max_points:
             k = len(tr.rows) // 10
             del tr.rows[:k], tr.recv[:k]
@@ -248,6 +304,33 @@ class Monitor:
             del tr.heard[: len(tr.heard) // 10]
         self.engine.pose(recv_s, tr.wid, tr.name, tr.foot, t, m.position[0], m.position[1], m.position[2],
                          m.velocity[0], m.velocity[1], m.velocity[2], bool(m.stance), m.step_count, sig)
+
+    def _gap(self, tr, t):
+        """Count the poses a track's stream skipped (lost on the way or dropped before the monitor
+        took them), from the board's t_us: a gap of k periods is k - 1 missed. The period is the
+        median of the stream's recent intervals; a short interval right after a gap (a sender that
+        stamps its sending time and was late, then caught up) takes the count back."""
+        if tr.t_prev is not None:
+            dt = t - tr.t_prev
+            if dt > 0:
+                tr.dts.append(dt)
+                tr.n_dt += 1
+                if tr.n_dt in (8, 16, 32) or tr.n_dt % 64 == 0:
+                    tr.period = sorted(tr.dts)[len(tr.dts) // 2]
+                p = tr.period
+                if p:
+                    if dt >= 1.5 * p:
+                        k = int(round(dt / p)) - 1
+                        tr.missed += k
+                        self.poses_missed += k
+                        tr.last_gap = k
+                    elif dt < 0.5 * p and tr.last_gap > 0:
+                        tr.missed -= 1
+                        self.poses_missed -= 1
+                        tr.last_gap -= 1
+                    else:
+                        tr.last_gap = 0
+        tr.t_prev = t
 
     def _keep(self, rows, row):
         rows.append(row)
@@ -331,7 +414,7 @@ class Monitor:
             for tr in trs:
                 i = tr.upto(T)
                 if i:
-                    r = tr.rows[i - 1]
+                    r = tr.last if T is None else tr.rows[i - 1]
                     if r[11] > 0 and (floor is None or r[11] > floor[1]):
                         floor = (r[10], r[11])
                     if r[9] is not None:
@@ -341,7 +424,10 @@ class Monitor:
                     a = now - tr.heard[j - 1]
                     age = a if age is None else max(age, a)
                     rate += (j - bisect.bisect_left(tr.heard, now - RATE_WINDOW_S, 0, j)) / RATE_WINDOW_S
-                if i:
+                if i and T is None and self.track_hz:
+                    span = tr.pose_t[-1] - tr.pose_t[0] if tr.pose_t else 0.0
+                    pose_hz.append((len(tr.pose_t) - 1) / span if span > 0 else 0.0)
+                elif i:
                     # poses per second of the board's own clock: the rate it sends at less what was
                     # lost, steady when the receiver handles a backlog in a burst
                     t_end = tr.rows[i - 1][0]
@@ -473,15 +559,22 @@ class Latency:
     """Publish-to-draw latency: each message's expected wall time from its t_us (ref 'epoch': t_us
     is the publisher's wall clock in microseconds since 1970; ref 'first': relative to the first
     message of its channel, as for a log played back at real time), compared with the wall clock
-    when the frame that first shows it has been drawn."""
+    when the frame that first shows it has been drawn. The samples are kept as a histogram of
+    1 ms bins (a 10-minute crew is 2.4 million of them), so the percentiles are to 1 ms."""
+
+    BIN_S = 0.001
+    BINS = 120000  # 120 s; later ones count in the last bin
 
     def __init__(self, ref='first', wall=time.time):
         self.ref, self.wall = ref, wall
         self.offset = {}     # channel -> wall - t (ref 'first')
         self.pending = []
-        self.samples = []
+        self.hist = None
+        self.n = 0
+        self.max_s = -math.inf
         self.frames = 0
         self.draw_s = []
+        self.frame_at = []   # wall time of each frame drawn
 
     def received(self, channel, t_us):
         t = t_us * 1e-6
@@ -500,10 +593,19 @@ class Latency:
 
     def drawn(self, shown, draw_s):
         """The frame that shows `shown` (from take()) is drawn now."""
+        import numpy as np
         now = self.wall()
-        self.samples.extend(now - x for x in shown)
         self.frames += 1
         self.draw_s.append(draw_s)
+        self.frame_at.append(now)
+        if not shown:
+            return
+        lat = now - np.asarray(shown, dtype=float)
+        self.max_s = max(self.max_s, float(lat.max()))
+        idx = np.clip((lat / self.BIN_S).astype(np.int64), 0, self.BINS - 1)
+        h = np.bincount(idx, minlength=self.BINS)
+        self.hist = h if self.hist is None else self.hist + h
+        self.n += len(shown)
 
     @staticmethod
     def percentile(v, q):
@@ -515,13 +617,57 @@ class Latency:
         hi = min(lo + 1, len(s) - 1)
         return s[lo] + (s[hi] - s[lo]) * (k - lo)
 
+    def latency_percentile(self, q):
+        """The q-th percentile of the latency in s, to the bin (the bin's upper edge)."""
+        import numpy as np
+        if not self.n:
+            return float('nan')
+        c = np.cumsum(self.hist)
+        return (int(np.searchsorted(c, q / 100.0 * self.n)) + 1) * self.BIN_S
+
     def report(self):
         p = self.percentile
-        return {'reference': self.ref, 'messages': len(self.samples), 'frames': self.frames,
-                'latency_p50_ms': round(1e3 * p(self.samples, 50), 1) if self.samples else None,
-                'latency_p95_ms': round(1e3 * p(self.samples, 95), 1) if self.samples else None,
-                'latency_max_ms': round(1e3 * max(self.samples), 1) if self.samples else None,
-                'draw_p95_ms': round(1e3 * p(self.draw_s, 95), 1) if self.draw_s else None}
+        gaps = [b - a for a, b in zip(self.frame_at, self.frame_at[1:])]
+        span = self.frame_at[-1] - self.frame_at[0] if len(self.frame_at) > 1 else 0.0
+        lp = self.latency_percentile
+        return {'reference': self.ref, 'messages': self.n, 'frames': self.frames,
+                'latency_p50_ms': round(1e3 * lp(50), 1) if self.n else None,
+                'latency_p95_ms': round(1e3 * lp(95), 1) if self.n else None,
+                'latency_max_ms': round(1e3 * self.max_s, 1) if self.n else None,
+                'draw_p50_ms': round(1e3 * p(self.draw_s, 50), 1) if self.draw_s else None,
+                'draw_p95_ms': round(1e3 * p(self.draw_s, 95), 1) if self.draw_s else None,
+                'frames_per_s': round((len(self.frame_at) - 1) / span, 2) if span > 0 else None,
+                'frame_gap_p95_ms': round(1e3 * p(gaps, 95), 1) if gaps else None,
+                'frame_gap_max_ms': round(1e3 * max(gaps), 1) if gaps else None}
+
+
+def socket_drops():
+    """Datagrams the kernel dropped at this process's UDP sockets (a full receive buffer): the
+    drops column of /proc/self/net/udp (and udp6) for the inodes of our socket descriptors;
+    None where that cannot be read."""
+    try:
+        ours = set()
+        for fd in os.listdir('/proc/self/fd'):
+            try:
+                link = os.readlink('/proc/self/fd/' + fd)
+            except OSError:
+                continue
+            if link.startswith('socket:['):
+                ours.add(link[8:-1])
+        total = 0
+        for name in ('udp', 'udp6'):
+            try:
+                with open('/proc/self/net/' + name) as f:
+                    lines = f.read().splitlines()[1:]
+            except OSError:
+                continue
+            for line in lines:
+                c = line.split()
+                if len(c) >= 13 and c[9] in ours:
+                    total += int(c[12])
+        return total
+    except (OSError, ValueError):
+        return None
 
 
 def add_alert_options(ap):
@@ -619,47 +765,52 @@ def main(argv=None):
         matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     lat = Latency(a.latency_ref) if a.stats_json else None
-    mon = Monitor(lc, alert_config=cfg, publish_alerts=not a.no_publish_alerts, latency=lat)
+    live = not a.engineer and (a.stats_json or not a.output)  # the live commander's view: its own receiver
+    mon = Monitor(lc, alert_config=cfg, publish_alerts=not a.no_publish_alerts, latency=lat,
+                  track_hz=LIVE_TRACK_HZ if live else None,
+                  queue_capacity=LIVE_QUEUE_CAPACITY if live else QUEUE_CAPACITY)
+    fig = plt.figure(figsize=(13, 7.5))
+    view = None
+    if live:
+        from . import monitor_draw
+        view = monitor_draw.FastView(fig, mon)
+        if a.stats_json:
+            view.update()  # the first frame lays out the whole figure (fonts, axes): before the bus runs
+        mon.start_receiver()
     if a.ready:
         print('monitor: listening', file=sys.stderr, flush=True)
-    fig = plt.figure(figsize=(13, 7.5))
     if a.output or a.stats_json:
         if lat is None:
             mon.pump(a.duration, tick_s=a.frame_s)
         else:
-            from . import monitor_draw
-            view = monitor_draw.FastView(fig, mon)
-            end = time.monotonic() + a.duration
-            next_frame = time.monotonic()
-            while time.monotonic() < end:
-                mon.pump(max(0.0, next_frame - time.monotonic()))
-                mon.poll()
-                next_frame = time.monotonic() + a.frame_s
-                mon.tick(mon.clock())
-                t0 = time.perf_counter()
-                shown = view.update()
-                lat.drawn(shown, time.perf_counter() - t0)
-        mon.tick(mon.clock())
+            frames(mon, view, lat, a.duration, a.frame_s)
+        mon.stop_receiver()
+        with mon.lock:
+            mon.tick(mon.clock())
         if a.output:
             mon.draw(fig, engineer=a.engineer, window_s=a.window_s)
             fig.savefig(a.output, dpi=90)
     else:
-        from . import monitor_draw
-        view = None if a.engineer else monitor_draw.FastView(fig, mon)
         timer = fig.canvas.new_timer(interval=int(a.frame_s * 1000))
 
         def tick():
-            mon.poll()
-            mon.tick(mon.clock())
+            if not live:
+                mon.poll()
+            with mon.lock:
+                mon.tick(mon.clock())
+                if view is None:
+                    mon.draw(fig, engineer=True, window_s=a.window_s)
+                else:
+                    state = view.snapshot()
             if view is None:
-                mon.draw(fig, engineer=True, window_s=a.window_s)
                 fig.canvas.draw_idle()
             else:
-                view.update()
+                view.render(state)
         timer.add_callback(tick)
         timer.start()
         schedule_exit(fig, a)
         plt.show()
+        mon.stop_receiver()
     write_summary(mon, a.summary)
     s = mon.summary()
     print('monitor: %d wearers, %d pose, %d detector, %d health, %d malformed, %d foreign messages, '
@@ -668,6 +819,7 @@ def main(argv=None):
     if lat is not None:
         rep = lat.report()
         rep.update({'wearers': s['wearers'], 'tracks': s['tracks'], 'pose_messages': s['pose_messages'],
+                    'poses_missed': mon.poses_missed, 'socket_drops': socket_drops(),
                     'duration_s': a.duration, 'frame_s': a.frame_s, 'cpu_s': round(time.process_time(), 1),
                     'load_average_1min': round(os.getloadavg()[0], 1)})
         with open(a.stats_json, 'w') as f:
@@ -677,6 +829,29 @@ def main(argv=None):
     if a.layout_json and (a.output or a.stats_json):
         write_layout(fig, a.layout_json)
     return 0
+
+
+def frames(mon, view, lat, duration, frame_s):
+    """The headless live view for `duration` s: a frame every frame_s from the receiver's state
+    (the receiver thread takes the messages meanwhile). A frame that overruns its period is not
+    made up: the next one starts when it ends (and at least MIN_IDLE_S later, which the receiver
+    gets), so the frames become fewer when the processor is short and the latency stays bounded."""
+    end = time.monotonic() + duration
+    next_frame = time.monotonic()
+    while True:
+        now = time.monotonic()
+        if now >= end:
+            return
+        if now < next_frame:
+            time.sleep(min(next_frame, end) - now)
+            continue
+        with mon.lock:
+            mon.tick(mon.clock())
+            state = view.snapshot()
+        t0 = time.perf_counter()
+        shown = view.render(state)
+        lat.drawn(shown, time.perf_counter() - t0)
+        next_frame = max(next_frame + frame_s, time.monotonic() + MIN_IDLE_S)
 
 
 def write_layout(fig, path):

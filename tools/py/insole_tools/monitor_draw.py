@@ -4,6 +4,8 @@ stance/detector panels of one track over a time window, decimated (a 10-minute r
 detector points: drawn whole as lines they were a black block). The state comes from a
 monitor.Monitor; nothing here decides an alert."""
 import math
+import time
+from collections import deque
 
 from . import alerts as al
 from .monitor import BANNER_CALM, BANNER_RED, LETTER_OF_FOOT, PALETTE, PLOT_POINTS
@@ -203,8 +205,9 @@ class FastView:
       when its text changes (the link column is coarse for that: "ok 50 Hz" while the link is fresh).
     - Every frame: the background is restored, and the tracks (one LineCollection), the current
       positions (one scatter) and the name labels are drawn over it.
-    LCM's own thread goes on draining the socket into the subscription's queue while a frame is
-    drawn; the messages are handled between frames."""
+    The live monitor's receiver thread (Monitor.start_receiver) goes on taking messages while a
+    frame is drawn: snapshot() copies what a frame shows under the monitor's lock, render() draws
+    it without the lock; a frame that takes long only makes the frames fewer."""
 
     LIVE_POINTS = 250  # per track (the LineCollection of 80 tracks x 400 points was 20 ms a frame)
     MAX_ROWS = 48
@@ -251,6 +254,10 @@ class FastView:
         self.limits = None
         self.background = None
         self.sprites = {}
+        # the receiving figures, bottom right: frame rate and what the monitor did not get
+        self.stats_text = fig.text(0.505, 0.012, '', fontsize=6.5, family='monospace', color='0.3',
+                                   animated=True)
+        self.frame_at = deque(maxlen=21)
 
     def _row(self, r):
         state = r['state'] + ('' if r['state'] in ('unknown', 'moving') else ' %.0f s' % r['since_s'])
@@ -265,6 +272,12 @@ class FastView:
     def update(self):
         """Copy the state, draw the frame; returns the latency samples pending when the state was
         copied (the frame that shows them is drawn when this returns)."""
+        with self.mon.lock:
+            state = self.snapshot()
+        return self.render(state)
+
+    def snapshot(self):
+        """What the frame shows, copied from the monitor (call it holding mon.lock)."""
         import numpy as np
         mon = self.mon
         colours = wearer_colours(mon)
@@ -272,13 +285,15 @@ class FastView:
         for (wid, foot), tr in sorted(mon.tracks.items()):
             if not tr.rows:
                 continue
+            last = tr.last or tr.rows[-1]
             k = max(1, -(-tr.n_en // self.LIVE_POINTS))
             seg = tr.en[:tr.n_en:k]
             if (tr.n_en - 1) % k:
                 seg = np.vstack([seg, tr.en[tr.n_en - 1:tr.n_en]])
+            if last is not tr.rows[-1]:  # the newest pose, not kept in the track: the line ends there
+                seg = np.vstack([seg, [(last[2], last[1])]])
             segs.append(seg.copy())
             cols.append(colours[wid])
-            last = tr.rows[-1]
             pts.append((last[2], last[1]))
             labs[wid] = (last[2], last[1], tr.label().split('/')[0] + ((' F%+d' % last[10]) if last[11] > 0 else ''),
                          colours[wid])
@@ -286,6 +301,15 @@ class FastView:
         act = mon.active_at(None)
         pending = mon.latency.take() if mon.latency is not None else None
         n_w, n_t = len(mon.wearers()), len(mon.tracks)
+        return {'segs': segs, 'cols': cols, 'pts': pts, 'labs': labs, 'rows': rows, 'act': act,
+                'pending': pending, 'n_w': n_w, 'n_t': n_t, 'missed': mon.poses_missed,
+                'poses': mon.counts.get('INSOLE_POSE', 0)}
+
+    def render(self, st):
+        """Draw a snapshot(); returns its latency samples."""
+        import numpy as np
+        segs, cols, pts, labs, rows, act = st['segs'], st['cols'], st['pts'], st['labs'], st['rows'], st['act']
+        pending, n_w, n_t = st['pending'], st['n_w'], st['n_t']
         canvas = self.fig.canvas
         serious = [e for e in act if e.kind != al.STANDING]
         banner = (BANNER_RED if serious else ((0.95, 0.75, 0.35) if act else BANNER_CALM),
@@ -340,6 +364,13 @@ class FastView:
             if box.x0 <= px and px + img.shape[1] <= box.x1 and box.y0 <= py and py + img.shape[0] <= box.y1:
                 renderer.draw_image(gc, px, py, img)
         gc.restore()
+        self.frame_at.append(time.monotonic())
+        fps = ((len(self.frame_at) - 1) / (self.frame_at[-1] - self.frame_at[0])
+               if len(self.frame_at) > 1 and self.frame_at[-1] > self.frame_at[0] else 0.0)
+        seen = st['poses'] + st['missed']
+        self.stats_text.set_text('%.1f frames/s   poses missed %d (%.2f %%)' % (
+            fps, st['missed'], 100.0 * st['missed'] / seen if seen else 0.0))
+        self.fig.draw_artist(self.stats_text)
         if hasattr(canvas, 'blit') and canvas.supports_blit:
             canvas.blit(self.fig.bbox)
         self.fig._insole_layout = {'banner_axes': self.ax_banner, 'banner_colour': banner[0], 'alerts': [e.text for e in act],
