@@ -12,6 +12,7 @@ from .monitor import BANNER_CALM, BANNER_RED, LETTER_OF_FOOT, PALETTE, PLOT_POIN
 
 STATE_COLOURS = {'man down': BANNER_RED, 'standing': (0.85, 0.45, 0.0), 'link lost': (0.85, 0.45, 0.0)}
 SMOOTHED_COLOUR = 'k'
+TABLE_PT = 6.5  # the live table's monospace font size
 
 
 def decimate(seq, n):
@@ -211,6 +212,7 @@ class FastView:
 
     LIVE_POINTS = 250  # per track (the LineCollection of 80 tracks x 400 points was 20 ms a frame)
     MAX_ROWS = 48
+    ROWS_PER_FRAME = 12  # table rows re-rendered a frame at most (48 rows: each at most 0.4 s stale at 10 frames/s)
 
     def __init__(self, fig, mon):
         from matplotlib.collections import LineCollection
@@ -238,26 +240,23 @@ class FastView:
         self.ax_t.set_xlim(0, 1)
         self.ax_t.set_ylim(0, 1)
         step = 0.95 / self.MAX_ROWS
-        self.ax_t.text(0, 1, '%-13s%-17s%-10s%-7s%-6s%-10s%-13s%s' % (
-            'name', 'state', 'floor', 'hdg σ', 'fix', 'IMUs', 'link', 'batt'),
-            family='monospace', fontsize=6.5, va='top', fontweight='bold')
+        self.header = '%-13s%-17s%-10s%-7s%-6s%-10s%-13s%s' % (
+            'name', 'state', 'floor', 'hdg σ', 'fix', 'IMUs', 'link', 'batt')
         self.rows = []
         for k in range(self.MAX_ROWS):
             y = 1 - step * (k + 1)
             bg = Rectangle((0, y - step), 1, step, facecolor='white', edgecolor='none', animated=True)
             self.ax_t.add_patch(bg)
-            t = self.ax_t.text(0, y, '', family='monospace', fontsize=6.5, va='top', animated=True)
-            self.rows.append((bg, t))
+            self.rows.append((bg, y))
         self.row_text = [None] * self.MAX_ROWS
+        self.row_cursor = 0
         self.banner_state = None
         self.title = self.ax.set_title('', fontsize='medium')
         self.limits = None
         self.background = None
         self.sprites = {}
-        # the receiving figures, bottom right: frame rate and what the monitor did not get
-        self.stats_text = fig.text(0.505, 0.012, '', fontsize=6.5, family='monospace', color='0.3',
-                                   animated=True)
         self.frame_at = deque(maxlen=21)
+        self.glyphs, self.glyph_dpi = {}, None
 
     def _row(self, r):
         state = r['state'] + ('' if r['state'] in ('unknown', 'moving') else ' %.0f s' % r['since_s'])
@@ -335,15 +334,26 @@ class FastView:
             self.ax_banner.draw_artist(self.banner_text)
             self.banner_state = banner
             changed = True
-        for k, (bg, t) in enumerate(self.rows):
-            want = self._row(rows[k]) if k < len(rows) else ('', 'black')
-            if want != self.row_text[k]:
-                t.set_text(want[0])
-                t.set_color(want[1])
-                self.ax_t.draw_artist(bg)
-                self.ax_t.draw_artist(t)
-                self.row_text[k] = want
-                changed = True
+        # the table's rows whose text changed, re-rendered at most ROWS_PER_FRAME a frame (a row's
+        # glyphs cost milliseconds: 40 wearers' "stopped 12 s" change every second): a row whose
+        # state (its colour) changed first, the others in turn; all of them after a full redraw
+        want = [self._row(rows[k]) if k < len(rows) else ('', 'black') for k in range(self.MAX_ROWS)]
+        stale = [k for k in range(self.MAX_ROWS) if want[k] != self.row_text[k]]
+        if not full:
+            stale.sort(key=lambda k: (self.row_text[k] is not None and want[k][1] == self.row_text[k][1],
+                                      (k - self.row_cursor) % self.MAX_ROWS))
+            stale = stale[:self.ROWS_PER_FRAME]
+        renderer = canvas.get_renderer()
+        gc = renderer.new_gc()
+        if full:
+            self._text_at(renderer, gc, self.ax_t.transData.transform((0, 1)), self.header, 'black')
+        for k in stale:
+            bg, y = self.rows[k]
+            self.ax_t.draw_artist(bg)
+            self._text_at(renderer, gc, self.ax_t.transData.transform((0, y)), want[k][0], want[k][1])
+            self.row_text[k] = want[k]
+            self.row_cursor = (k + 1) % self.MAX_ROWS
+            changed = True
         if changed:
             self.background = canvas.copy_from_bbox(self.fig.bbox)
         self.lines.set_segments(segs)
@@ -353,8 +363,6 @@ class FastView:
         self.dots.set_edgecolors(cols)
         self.ax.draw_artist(self.lines)
         self.ax.draw_artist(self.dots)
-        renderer = canvas.get_renderer()
-        gc = renderer.new_gc()
         off = 7 * self.fig.dpi / 72.0
         box = self.ax.get_window_extent()
         for x, y, text, c in labs.values():
@@ -363,14 +371,14 @@ class FastView:
             px, py = px + off, py + off
             if box.x0 <= px and px + img.shape[1] <= box.x1 and box.y0 <= py and py + img.shape[0] <= box.y1:
                 renderer.draw_image(gc, px, py, img)
-        gc.restore()
+        # the receiving figures, bottom right: the frame rate and the poses the monitor did not get
         self.frame_at.append(time.monotonic())
         fps = ((len(self.frame_at) - 1) / (self.frame_at[-1] - self.frame_at[0])
                if len(self.frame_at) > 1 and self.frame_at[-1] > self.frame_at[0] else 0.0)
         seen = st['poses'] + st['missed']
-        self.stats_text.set_text('%.1f frames/s   poses missed %d (%.2f %%)' % (
-            fps, st['missed'], 100.0 * st['missed'] / seen if seen else 0.0))
-        self.fig.draw_artist(self.stats_text)
+        self._text_at(renderer, gc, self.fig.transFigure.transform((0.505, 0.035)), '%.1f frames/s   poses missed %d (%.2f %%)' % (
+            fps, st['missed'], 100.0 * st['missed'] / seen if seen else 0.0), '0.3')
+        gc.restore()
         if hasattr(canvas, 'blit') and canvas.supports_blit:
             canvas.blit(self.fig.bbox)
         self.fig._insole_layout = {'banner_axes': self.ax_banner, 'banner_colour': banner[0], 'alerts': [e.text for e in act],
@@ -378,6 +386,40 @@ class FastView:
                                    'markers': [{'label': '', 'en': p, 'mid': tuple(sg[len(sg) // 2]), 'colour': c}
                                                for p, c, sg in zip(pts, cols, segs)]}
         return pending
+
+    def _glyph(self, ch):
+        """One character of the table's monospace font as an alpha mask in a fixed cell (rendered
+        once; the table and the figures line are composed from these: matplotlib lays out and
+        renders every glyph of a text at each draw, milliseconds a row)."""
+        import numpy as np
+        dpi = self.fig.dpi
+        if dpi != self.glyph_dpi:
+            self.glyphs, self.glyph_dpi = {}, dpi
+            self.cell = (max(1, int(round(TABLE_PT * 0.602 * dpi / 72.0))), int(math.ceil(TABLE_PT * 1.35 * dpi / 72.0)))
+        g = self.glyphs.get(ch)
+        if g is None:
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+            w, h = self.cell
+            f = Figure(figsize=(w / dpi, h / dpi), dpi=dpi)
+            f.patch.set_alpha(0)
+            f.text(0.0, 0.27, ch, fontsize=TABLE_PT, family='monospace', color='black', va='baseline')
+            cv = FigureCanvasAgg(f)
+            cv.draw()
+            g = self.glyphs[ch] = np.asarray(cv.buffer_rgba())[:h, :w, 3].copy()
+        return g
+
+    def _text_at(self, renderer, gc, xy_top_left, text, colour):
+        """Draw monospace text from the glyph cache, its top left at display point xy."""
+        import numpy as np
+        from matplotlib.colors import to_rgb
+        if not text:
+            return
+        mask = np.hstack([self._glyph(c) for c in text])
+        img = np.empty(mask.shape + (4,), dtype=np.uint8)
+        img[..., :3] = [int(round(255 * c)) for c in to_rgb(colour)]
+        img[..., 3] = mask
+        renderer.draw_image(gc, xy_top_left[0], xy_top_left[1] - mask.shape[0], img[::-1])
 
     def _sprite(self, text, colour):
         """The name label as an RGBA image, rendered once per text and colour (matplotlib lays
