@@ -303,7 +303,7 @@ def main(argv=None):
     ok = worst[0] <= TARGET_PCT and total_sent > 0
     if 'monitor' in fig:
         m = fig['monitor']
-        print('crew_load: monitor stats: %s' % json.dumps(m))
+        print('crew_load: monitor stats: %s' % json.dumps({k: v for k, v in m.items() if k != 'frames_log'}))
         print('crew_load: monitor: publish-to-draw latency p50 %s ms, p95 %s ms (target <= %.0f ms), max %s ms over '
               '%s messages; %s frames (%s a second), draw p95 %s ms; missed %s poses, socket drops %s'
               % (m.get('latency_p50_ms'), m.get('latency_p95_ms'), LATENCY_TARGET_MS, m.get('latency_max_ms'),

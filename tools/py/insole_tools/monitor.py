@@ -47,6 +47,7 @@ QUEUE_CAPACITY = 100000  # messages held by LCM for the subscription (its defaul
 LIVE_QUEUE_CAPACITY = 2000
 LIVE_TRACK_HZ = 5.0   # live view: poses kept per track and second for the drawn track (the latest always)
 MIN_IDLE_S = 0.005  # live view: the least time between two frames, left to the receiver thread
+CATCH_UP_MAX_S = 1.0  # live view: a frame waits at most this long for the receiver to catch up
 LIVE_HEARD_S = 2 * RATE_WINDOW_S  # live view: receive times kept per track for the link rate
 PLOT_POINTS = 2000  # per track on the plan
 
@@ -179,6 +180,7 @@ class Monitor:
         self.track_hz = track_hz
         self.lock = threading.RLock()  # the receiver thread's ingest against a frame's tick and copy
         self.receiver = None
+        self.caught_up = threading.Event()
         self.poses_missed = 0
         self.lc, self.clock, self.max_points = lc, clock, max_points
         self.tracks = {}     # (wid, foot) -> Track
@@ -208,17 +210,24 @@ class Monitor:
         cost; a frame copies that state under self.lock and draws without it."""
         if self.receiver is not None:
             return
-        # a thread waiting for the interpreter waits up to the switch interval (5 ms by default)
-        # each time it comes back from the socket; 1 ms keeps the receiver's share when a frame is long
-        sys.setswitchinterval(0.001)
         stop = threading.Event()
 
         def run():
             while not stop.is_set():
-                self.lc.handle_timeout(50)
+                if self.lc.handle_timeout(50) > 0:
+                    while self.lc.handle_timeout(0) > 0 and not stop.is_set():
+                        pass
+                self.caught_up.set()  # nothing waiting in LCM's queue or the socket: the state is current
         t = threading.Thread(target=run, name='monitor-receiver', daemon=True)
         self.receiver = (t, stop)
         t.start()
+
+    def wait_caught_up(self, timeout):
+        """Before a frame: let the receiver take what is waiting first (up to timeout s), so that
+        a processor too short for both makes the frames fewer, not the queue longer."""
+        if self.receiver is not None:
+            self.caught_up.clear()
+            self.caught_up.wait(timeout)
 
     def stop_receiver(self):
         if self.receiver is not None:
@@ -575,6 +584,7 @@ class Latency:
         self.frames = 0
         self.draw_s = []
         self.frame_at = []   # wall time of each frame drawn
+        self.frame_log = []  # per frame: its messages' count and largest latency (ms)
 
     def received(self, channel, t_us):
         t = t_us * 1e-6
@@ -599,8 +609,10 @@ class Latency:
         self.draw_s.append(draw_s)
         self.frame_at.append(now)
         if not shown:
+            self.frame_log.append((0, 0.0))
             return
         lat = now - np.asarray(shown, dtype=float)
+        self.frame_log.append((len(shown), round(1e3 * float(lat.max()), 1)))
         self.max_s = max(self.max_s, float(lat.max()))
         idx = np.clip((lat / self.BIN_S).astype(np.int64), 0, self.BINS - 1)
         h = np.bincount(idx, minlength=self.BINS)
@@ -638,7 +650,9 @@ class Latency:
                 'draw_p95_ms': round(1e3 * p(self.draw_s, 95), 1) if self.draw_s else None,
                 'frames_per_s': round((len(self.frame_at) - 1) / span, 2) if span > 0 else None,
                 'frame_gap_p95_ms': round(1e3 * p(gaps, 95), 1) if gaps else None,
-                'frame_gap_max_ms': round(1e3 * max(gaps), 1) if gaps else None}
+                'frame_gap_max_ms': round(1e3 * max(gaps), 1) if gaps else None,
+                'frames_log': [[round(t - self.frame_at[0], 2), round(1e3 * d, 1), n, m] for t, d, (n, m) in
+                               zip(self.frame_at, self.draw_s, self.frame_log)]}
 
 
 def socket_drops():
@@ -784,6 +798,7 @@ def main(argv=None):
             mon.pump(a.duration, tick_s=a.frame_s)
         else:
             frames(mon, view, lat, a.duration, a.frame_s)
+            lat.full_redraws = view.full_redraws
         mon.stop_receiver()
         with mon.lock:
             mon.tick(mon.clock())
@@ -796,6 +811,8 @@ def main(argv=None):
         def tick():
             if not live:
                 mon.poll()
+            else:
+                mon.wait_caught_up(min(a.frame_s, CATCH_UP_MAX_S))  # (the window's events wait meanwhile)
             with mon.lock:
                 mon.tick(mon.clock())
                 if view is None:
@@ -818,6 +835,7 @@ def main(argv=None):
                                 s['malformed_messages'], s['foreign_messages'], s['alerts_raised']), file=sys.stderr)
     if lat is not None:
         rep = lat.report()
+        rep['full_redraws'] = getattr(lat, 'full_redraws', None)
         rep.update({'wearers': s['wearers'], 'tracks': s['tracks'], 'pose_messages': s['pose_messages'],
                     'poses_missed': mon.poses_missed, 'socket_drops': socket_drops(),
                     'duration_s': a.duration, 'frame_s': a.frame_s, 'cpu_s': round(time.process_time(), 1),
@@ -834,8 +852,9 @@ def main(argv=None):
 def frames(mon, view, lat, duration, frame_s):
     """The headless live view for `duration` s: a frame every frame_s from the receiver's state
     (the receiver thread takes the messages meanwhile). A frame that overruns its period is not
-    made up: the next one starts when it ends (and at least MIN_IDLE_S later, which the receiver
-    gets), so the frames become fewer when the processor is short and the latency stays bounded."""
+    made up: the next one starts when it ends (and at least MIN_IDLE_S later), and only once the
+    receiver has taken every message waiting (Monitor.wait_caught_up): the frames become fewer
+    when the processor is short, and the latency stays bounded."""
     end = time.monotonic() + duration
     next_frame = time.monotonic()
     while True:
@@ -845,6 +864,7 @@ def frames(mon, view, lat, duration, frame_s):
         if now < next_frame:
             time.sleep(min(next_frame, end) - now)
             continue
+        mon.wait_caught_up(min(CATCH_UP_MAX_S, end - now))
         with mon.lock:
             mon.tick(mon.clock())
             state = view.snapshot()

@@ -250,8 +250,8 @@ class FastView:
             self.rows.append((bg, y))
         self.row_text = [None] * self.MAX_ROWS
         self.row_cursor = 0
+        self.full_redraws = 0  # frames that laid out the whole figure again (the plan's limits grew)
         self.banner_state = None
-        self.title = self.ax.set_title('', fontsize='medium')
         self.limits = None
         self.background = None
         self.sprites = {}
@@ -316,9 +316,10 @@ class FastView:
                       e for e in act if e.kind == al.STANDING])[:3]) + ('  (+%d more)' % (len(act) - 3) if len(act) > 3 else '')
                       if act else 'no alerts'), 'white' if serious else 'black')
         title = '%d wearers, %d tracks (live)' % (n_w, n_t)
-        full = self.background is None or self._limits(segs) or title != self.title.get_text()
+        # (the title is drawn every frame from the glyphs: a wearer joining redraws nothing else)
+        full = self.background is None or self._limits(segs)
         if full:
-            self.title.set_text(title)
+            self.full_redraws += 1
             canvas.draw()  # everything not animated: axes, ticks, grid, table header
             self.row_text = [None] * self.MAX_ROWS
             self.banner_state = None
@@ -375,6 +376,8 @@ class FastView:
         self.frame_at.append(time.monotonic())
         fps = ((len(self.frame_at) - 1) / (self.frame_at[-1] - self.frame_at[0])
                if len(self.frame_at) > 1 and self.frame_at[-1] > self.frame_at[0] else 0.0)
+        box = self.ax.get_window_extent()
+        self._text_at(renderer, gc, (box.x0, box.y1 + 2.2 * self.cell[1]), title, 'black')
         seen = st['poses'] + st['missed']
         self._text_at(renderer, gc, self.fig.transFigure.transform((0.505, 0.035)), '%.1f frames/s   poses missed %d (%.2f %%)' % (
             fps, st['missed'], 100.0 * st['missed'] / seen if seen else 0.0), '0.3')
