@@ -167,6 +167,77 @@ def test_monitor_draws_every_stream_of_a_crew_and_reports_its_latency(tmp_path):
     assert rep['latency_p50_ms'] <= rep['latency_p95_ms'] <= rep['latency_max_ms'], rep
 
 
+def _pose_bytes(T, wid, foot, k, hz=50.0):
+    m = T.pose_t()
+    m.quaternion, m.euler, m.cov_diag = [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1e-4] * 15
+    m.wearer_id, m.foot, m.wearer_name = wid, foot, 'W%02d' % wid
+    m.position = [0.1 * k, 0.0, 0.0]
+    m.t_us, m.stance, m.step_count = int(k * 1e6 / hz), False, k // 55
+    return 'INSOLE_POSE/%d/%s' % (wid, 'LR'[foot - 1]), m.encode()
+
+
+def test_live_state_counts_the_poses_missed_and_keeps_the_track_bounded():
+    """The live view's state (track_hz): a 50 Hz stream with 37 poses left out in 5 gaps is
+    counted 37 missed, its clean twin 0; the newest pose is the stream's last while the kept track
+    grows at 5 poses a second, not 50; the link rate reads 50 Hz."""
+    import pytest
+    pytest.importorskip('lcm')
+    from insole_tools import lcmtypes, monitor
+    T = lcmtypes.load()
+    mon = monitor.Monitor(None, track_hz=monitor.LIVE_TRACK_HZ)
+    gone = set(range(100, 101)) | set(range(300, 305)) | set(range(500, 510)) | set(range(700, 720)) | {900}
+    n = 1500  # 30 s
+    for k in range(n):
+        t = k / 50.0
+        for foot in (1, 2):
+            if foot == 1 and k in gone:
+                continue
+            ch, data = _pose_bytes(T, 1, foot, k)
+            mon.ingest(ch, data, t)
+    left, right = mon.tracks[(1, 1)], mon.tracks[(1, 2)]
+    assert left.missed == len(gone) == 37 and right.missed == 0, (left.missed, right.missed)
+    assert mon.poses_missed == 37
+    assert abs(right.last[0] - (n - 1) / 50.0) < 1e-9 and abs(right.last[1] - 0.1 * (n - 1)) < 1e-9
+    assert abs(len(right.rows) - 30 * monitor.LIVE_TRACK_HZ) <= 2, len(right.rows)
+    row = mon.status_rows()[0]
+    assert abs(row['pose_hz'] - 50.0) < 0.5, row
+
+
+def test_missed_count_forgives_a_late_sender_that_catches_up():
+    """A sender stamping its send time, 25 ms late once and then on time again (an interval of 45
+    ms, then one of 15 ms and one of ~0): nothing was lost, nothing is counted."""
+    import pytest
+    pytest.importorskip('lcm')
+    from insole_tools import lcmtypes, monitor
+    T = lcmtypes.load()
+    mon = monitor.Monitor(None, track_hz=monitor.LIVE_TRACK_HZ)
+    ts = [0.02 * k for k in range(200)]
+    ts[100] += 0.045  # late by 45 ms: 2 periods late, then the next two are sent at once
+    ts[101] = ts[100] + 0.0001
+    ts[102] = ts[101] + 0.0001
+    for k, t in enumerate(ts):
+        ch, data = _pose_bytes(T, 3, 1, k)
+        m = T.pose_t.decode(data)
+        m.t_us = int(round(t * 1e6))
+        mon.ingest(ch, m.encode(), t)
+    assert mon.poses_missed == 0, mon.tracks[(3, 1)].missed
+
+
+def test_latency_histogram_percentiles():
+    """Latency keeps 1 ms bins: the percentiles of 1 000 known latencies to the bin."""
+    from insole_tools import monitor
+    now = [1000.0]
+    lat = monitor.Latency('epoch', wall=lambda: now[0])
+    for i in range(1000):  # latencies 0.5, 1.5, ... 999.5 ms
+        lat.received('X', int((now[0] - (i + 0.5) * 1e-3) * 1e6))
+    lat.drawn(lat.take(), 0.01)
+    rep = lat.report()
+    assert rep['messages'] == 1000 and rep['frames'] == 1
+    assert abs(rep['latency_p50_ms'] - 500.0) <= 1.0, rep
+    assert abs(rep['latency_p95_ms'] - 950.0) <= 1.0, rep
+    assert abs(rep['latency_max_ms'] - 999.5) <= 0.01, rep
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--streams', type=int, default=80)

@@ -14,7 +14,8 @@ wearer (and per wearer and foot); the target is <= 0.1 % for every wearer.
                        `insole crew-sim 40 -o DIR --seed 1` when it does not exist
         --duration S   seconds of real time to play (default 600); the log's first S seconds
         --priority P   run lcm-logplayer, lcm-logger and the monitor at raised priority: 'fifo'
-                       (SCHED_FIFO 10 with chrt), 'nice' (nice -n -15) or 'none' (default); needs root.
+                       (SCHED_FIFO with chrt: the logger 20, the player 15, the monitor 10), 'nice'
+                       (nice -n -15) or 'none' (default); needs root.
                        Stock lcm-logger (1.3) keeps LCM's default queue of 30 messages per
                        subscription, about 7 ms of a 4 000 message/s crew: a logger that waits longer
                        than that for a processor drops messages in its own process (the kernel's UDP
@@ -48,7 +49,10 @@ GROUP = '239.255.76.67'
 URL = 'udpm://%s:7667?ttl=1' % GROUP
 TARGET_PCT = 0.1
 LATENCY_TARGET_MS = 200.0
-PRIORITY = {'none': [], 'nice': ['nice', '-n', '-15'], 'fifo': ['chrt', '-f', '10']}
+# --priority: the command prefix per process. With fifo the logger, which needs little processor
+# but must never wait 7 ms, is above the player, and both above the monitor (whose frames are long)
+PRIORITY = {'none': {}, 'nice': {r: ['nice', '-n', '-15'] for r in ('logger', 'player', 'monitor')},
+            'fifo': {'logger': ['chrt', '-f', '20'], 'player': ['chrt', '-f', '15'], 'monitor': ['chrt', '-f', '10']}}
 
 
 def sh(*cmd, check=True):
@@ -197,7 +201,7 @@ def main(argv=None):
     rx_url = URL + '&recv_buf_size=%d' % rcvbuf
     throttle = None
     try:
-        logger = subprocess.Popen(ns.exec(ns.truck) + prio + ['lcm-logger', '-q', '--lcm-url=' + rx_url,
+        logger = subprocess.Popen(ns.exec(ns.truck) + prio.get('logger', []) + ['lcm-logger', '-q', '--lcm-url=' + rx_url,
                                                               '-c', 'INSOLE_(POSE|STEP|HEALTH)/.*', '-f', got_log],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         mon = None
@@ -205,7 +209,7 @@ def main(argv=None):
             monitor_stats = os.path.join(out, 'monitor_stats.json')
             if os.path.exists(monitor_stats):
                 os.remove(monitor_stats)
-            mon = subprocess.Popen(ns.exec(ns.truck) + prio + [
+            mon = subprocess.Popen(ns.exec(ns.truck) + prio.get('monitor', []) + [
                 os.path.join(REPO, 'tools', 'monitor'), '--lcm', rx_url, '--stats-json', monitor_stats,
                 '--latency-ref', 'first', '--duration', str(a.duration + 3), '--ready'],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
@@ -216,7 +220,7 @@ def main(argv=None):
                 throttle = Throttle(mon.pid, a.monitor_cpu)
         time.sleep(1.0)
         t0 = time.time()
-        player = subprocess.Popen(ns.exec(ns.hub) + prio + ['lcm-logplayer', '--lcm-url=' + URL, '--speed=1', crew_log],
+        player = subprocess.Popen(ns.exec(ns.hub) + prio.get('player', []) + ['lcm-logplayer', '--lcm-url=' + URL, '--speed=1', crew_log],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         try:
             player.wait(timeout=a.duration)

@@ -299,7 +299,7 @@ class Monitor:
             tr.pose_t.append(t)
             while tr.pose_t[0] < t - RATE_WINDOW_S or tr.pose_t[0] > t:  # (a board restart: t fell)
                 tr.pose_t.popleft()
-        if self.track_hz is None or tr.t_kept is None or not (0.0 <= t - tr.t_kept < 1.0 / self.track_hz):
+        if self.track_hz is None or tr.t_kept is None or not (0.0 <= t - tr.t_kept < 1.0 / self.track_hz - 1e-6):
             tr.t_kept = t
             tr.recv.append(recv_s)
             tr.rows.append(row)

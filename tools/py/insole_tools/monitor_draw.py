@@ -456,9 +456,12 @@ class FastView:
             (x0, x1), (y0, y1) = self.limits
             if x0 <= lo[0] and hi[0] <= x1 and y0 <= lo[1] and hi[1] <= y1:
                 return False
-        span = max(hi[0] - lo[0], hi[1] - lo[1], 10.0)
+        # a margin of 30 % of the span each side: a crew spreading out from its start point lays
+        # the figure out again (a full redraw, the live view's costliest frame) each time it grows
+        # by 60 %, a few times over a mission
+        span = max(hi[0] - lo[0], hi[1] - lo[1], 20.0)
         c = (lo + hi) / 2
-        half = 0.65 * span
+        half = 0.8 * span
         self.limits = ((c[0] - half, c[0] + half), (c[1] - half, c[1] + half))
         self.ax.set_xlim(*self.limits[0])
         self.ax.set_ylim(*self.limits[1])
