@@ -7,6 +7,9 @@ epoch`). Bound: the 95th percentile <= 200 ms (issue 24) and no message lost.
 
     python tests/py/test_monitor_latency.py --streams 80 --duration 60   (docs/results.md#monitor)
     python tests/py/test_monitor_latency.py --streams 80 --duration 60 --in-process   (its CPU cost)
+    ... --priority fifo   the publisher at SCHED_FIFO 15 and the monitor at 10 (chrt; root), for a
+                          computer shared with builds: what the monitor does with its processor,
+                          not what the other processes leave it (tests/tools/crew_load.py has the same)
 
 ctest: py_test_monitor_latency runs 8 streams for 10 s as a functional check (no loss, figures
 reported); the latency bound is this benchmark's, printed by main()."""
@@ -66,7 +69,11 @@ print('sent %d poses' % sent, flush=True)
 '''
 
 
-def run_load(streams=80, duration=20.0, hz=50.0, frame_s=0.1, workdir='/tmp'):
+PRIORITY = {'none': ([], []), 'nice': (['nice', '-n', '-15'], ['nice', '-n', '-15']),
+            'fifo': (['chrt', '-f', '15'], ['chrt', '-f', '10'])}  # (publisher, monitor)
+
+
+def run_load(streams=80, duration=20.0, hz=50.0, frame_s=0.1, workdir='/tmp', priority='none'):
     """Set up a network namespace, run the monitor and the publisher in it; the monitor's stats."""
     from test_monitor import LCMPY, PY, REPO, netns_available, stop
     url = 'udpm://239.255.76.67:7667?ttl=0'
@@ -80,14 +87,15 @@ def run_load(streams=80, duration=20.0, hz=50.0, frame_s=0.1, workdir='/tmp'):
     ns = ['ip', 'netns', 'exec', name]
     mon = pub = None
     try:
-        mon = subprocess.Popen(ns + [PY, '-m', 'insole_tools', 'monitor', '--lcm', url, '--duration', str(duration + 3),
+        pub_prio, mon_prio = PRIORITY[priority]
+        mon = subprocess.Popen(ns + mon_prio + [PY, '-m', 'insole_tools', 'monitor', '--lcm', url, '--duration', str(duration + 3),
                                      '--stats-json', stats, '--latency-ref', 'epoch', '--frame-s', str(frame_s),
                                      '--ready', '--link-timeout', '5'],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
         line = mon.stderr.readline()
         if 'listening' not in line:
             raise AssertionError(line + mon.stderr.read())
-        pub = subprocess.run(ns + [PY, '-c', PUBLISHER, url, str(streams), str(hz), str(duration)],
+        pub = subprocess.run(ns + pub_prio + [PY, '-c', PUBLISHER, url, str(streams), str(hz), str(duration)],
                              capture_output=True, text=True, env=env, timeout=duration + 120)
         if pub.returncode != 0:
             raise AssertionError(pub.stderr)
@@ -159,7 +167,7 @@ def test_monitor_draws_every_stream_of_a_crew_and_reports_its_latency(tmp_path):
     rep, why = run_load(8, 10.0, workdir=str(tmp_path))
     if rep is None:
         pytest.skip('network namespaces not permitted (%s)' % why)
-    print(json.dumps(rep, indent=1))
+    print(json.dumps({k: v for k, v in rep.items() if k != 'frames_log'}, indent=1))
     assert rep['wearers'] == 4 and rep['tracks'] == 8
     assert rep['pose_messages'] == rep['sent'], 'messages lost: %d of %d' % (rep['sent'] - rep['pose_messages'], rep['sent'])
     for k in ('latency_p50_ms', 'latency_p95_ms', 'latency_max_ms'):
@@ -245,6 +253,8 @@ def main():
     ap.add_argument('--hz', type=float, default=50.0)
     ap.add_argument('--frame-s', type=float, default=0.1)
     ap.add_argument('--in-process', action='store_true', help='the CPU cost without the bus (no namespace)')
+    ap.add_argument('--priority', choices=sorted(PRIORITY), default='none',
+                    help='run the publisher and the monitor at raised priority (root; default none)')
     a = ap.parse_args()
     if a.in_process:
         c = cost_in_process(a.streams, a.duration, a.hz, a.frame_s)
@@ -252,11 +262,11 @@ def main():
               '%.2f CPU-s per second' % (a.streams, a.hz, a.duration, c['ingest_us'], c['frame_p50_ms'],
                                          c['frame_p95_ms'], c['cpu_s_per_s']))
         return 0
-    rep, why = run_load(a.streams, a.duration, a.hz, a.frame_s)
+    rep, why = run_load(a.streams, a.duration, a.hz, a.frame_s, priority=a.priority)
     if rep is None:
         print('cannot run: %s' % why, file=sys.stderr)
         return 2
-    print(json.dumps(rep, indent=1))
+    print(json.dumps({k: v for k, v in rep.items() if k != 'frames_log'}, indent=1))
     lost = rep['sent'] - rep['pose_messages']
     print('%d streams x %.0f Hz for %.0f s: %d poses sent, %d lost; publish-to-draw latency p50 %s ms, p95 %s ms, '
           'max %s ms; draw p95 %s ms over %d frames' % (a.streams, a.hz, a.duration, rep['sent'], lost,
