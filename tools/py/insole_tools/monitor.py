@@ -214,7 +214,7 @@ class Monitor:
 
         def run():
             while not stop.is_set():
-                if self.lc.handle_timeout(50) > 0:
+                if self.lc.handle_timeout(10) > 0:  # (10 ms: an idle bus holds a frame no longer)
                     while self.lc.handle_timeout(0) > 0 and not stop.is_set():
                         pass
                 self.caught_up.set()  # nothing waiting in LCM's queue or the socket: the state is current
