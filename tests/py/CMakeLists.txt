@@ -115,5 +115,5 @@ set_tests_properties(py_test_crew_sim PROPERTIES LABELS unit TIMEOUT 900
   ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LCMTYPES_PY=${_lcmpy};INSOLE_PYTHON=${INSOLE_PYTHON};${INSOLE_PYTHONPATH}")
 
 # The crew bus across two network namespaces (40 wearers x 2 feet, 10 minutes at real time, loss
-# per wearer) is a benchmark, not a ctest (about 35 minutes): tests/tools/crew_load.py, with its
-# command in docs/results.md#crew-load.
+# per wearer, the monitor's latency) is a benchmark, not a ctest (about 13 minutes, as root, with
+# --priority fifo on a shared computer): tests/tools/crew_load.py, its command in docs/results.md#crew-load.
