@@ -309,10 +309,10 @@ def main(argv=None):
         m = fig['monitor']
         print('crew_load: monitor stats: %s' % json.dumps({k: v for k, v in m.items() if k != 'frames_log'}))
         print('crew_load: monitor: publish-to-draw latency p50 %s ms, p95 %s ms (target <= %.0f ms), max %s ms over '
-              '%s messages; %s frames (%s a second), draw p95 %s ms; missed %s poses, socket drops %s'
+              '%s messages; %s frames (%s a second), draw p95 %s ms; missed %s poses (%s shed), socket drops %s'
               % (m.get('latency_p50_ms'), m.get('latency_p95_ms'), LATENCY_TARGET_MS, m.get('latency_max_ms'),
                  m.get('messages'), m.get('frames'), m.get('frames_per_s'), m.get('draw_p95_ms'),
-                 m.get('poses_missed'), m.get('socket_drops')))
+                 m.get('poses_missed'), m.get('poses_shed'), m.get('socket_drops')))
         ok = ok and m.get('latency_p95_ms') is not None and m['latency_p95_ms'] <= LATENCY_TARGET_MS
     elif not a.no_monitor:
         print('crew_load: the monitor wrote no figures', file=sys.stderr)

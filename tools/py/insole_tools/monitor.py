@@ -48,6 +48,7 @@ LIVE_QUEUE_CAPACITY = 2000
 LIVE_TRACK_HZ = 5.0   # live view: poses kept per track and second for the drawn track (the latest always)
 MIN_IDLE_S = 0.005  # live view: the least time between two frames, left to the receiver thread
 CATCH_UP_MAX_S = 1.0  # live view: a frame waits at most this long for the receiver to catch up
+SHED_AFTER_S = 0.5  # live view: messages waiting without a break this long are a backlog: shed its poses
 LIVE_HEARD_S = 2 * RATE_WINDOW_S  # live view: receive times kept per track for the link rate
 PLOT_POINTS = 2000  # per track on the plan
 
@@ -181,6 +182,8 @@ class Monitor:
         self.lock = threading.RLock()  # the receiver thread's ingest against a frame's tick and copy
         self.receiver = None
         self.caught_up = threading.Event()
+        self.shedding = False
+        self.poses_shed = 0     # poses the receiver let go, behind (live view)
         self.poses_missed = 0
         self.lc, self.clock, self.max_points = lc, clock, max_points
         self.tracks = {}     # (wid, foot) -> Track
@@ -201,6 +204,9 @@ class Monitor:
 
     # --- input ---------------------------------------------------------------------------------------
     def _on_message(self, channel, data):
+        if self.shedding and channel.startswith(POSE):
+            self.poses_shed += 1  # behind: a pose this old is not worth its ingest (shows as missed)
+            return
         with self.lock:
             self.ingest(channel, data, self.clock())
 
@@ -215,8 +221,13 @@ class Monitor:
         def run():
             while not stop.is_set():
                 if self.lc.handle_timeout(10) > 0:  # (10 ms: an idle bus holds a frame no longer)
+                    busy = time.monotonic()
                     while self.lc.handle_timeout(0) > 0 and not stop.is_set():
-                        pass
+                        # messages waiting without a break for SHED_AFTER_S: a backlog; shed its
+                        # poses (steps and health still taken) until the queue is empty again
+                        if not self.shedding and time.monotonic() - busy > SHED_AFTER_S:
+                            self.shedding = True
+                    self.shedding = False
                 self.caught_up.set()  # nothing waiting in LCM's queue or the socket: the state is current
         t = threading.Thread(target=run, name='monitor-receiver', daemon=True)
         self.receiver = (t, stop)
@@ -837,7 +848,7 @@ def main(argv=None):
         rep = lat.report()
         rep['full_redraws'] = getattr(lat, 'full_redraws', None)
         rep.update({'wearers': s['wearers'], 'tracks': s['tracks'], 'pose_messages': s['pose_messages'],
-                    'poses_missed': mon.poses_missed, 'socket_drops': socket_drops(),
+                    'poses_missed': mon.poses_missed, 'poses_shed': mon.poses_shed, 'socket_drops': socket_drops(),
                     'duration_s': a.duration, 'frame_s': a.frame_s, 'cpu_s': round(time.process_time(), 1),
                     'load_average_1min': round(os.getloadavg()[0], 1)})
         with open(a.stats_json, 'w') as f:

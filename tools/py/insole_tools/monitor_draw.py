@@ -301,7 +301,7 @@ class FastView:
         pending = mon.latency.take() if mon.latency is not None else None
         n_w, n_t = len(mon.wearers()), len(mon.tracks)
         return {'segs': segs, 'cols': cols, 'pts': pts, 'labs': labs, 'rows': rows, 'act': act,
-                'pending': pending, 'n_w': n_w, 'n_t': n_t, 'missed': mon.poses_missed,
+                'pending': pending, 'n_w': n_w, 'n_t': n_t, 'missed': mon.poses_missed, 'shed': mon.poses_shed,
                 'poses': mon.counts.get('INSOLE_POSE', 0)}
 
     def render(self, st):
@@ -379,8 +379,9 @@ class FastView:
         box = self.ax.get_window_extent()
         self._text_at(renderer, gc, (box.x0, box.y1 + 2.2 * self.cell[1]), title, 'black')
         seen = st['poses'] + st['missed']
-        self._text_at(renderer, gc, self.fig.transFigure.transform((0.505, 0.035)), '%.1f frames/s   poses missed %d (%.2f %%)' % (
-            fps, st['missed'], 100.0 * st['missed'] / seen if seen else 0.0), '0.3')
+        self._text_at(renderer, gc, self.fig.transFigure.transform((0.505, 0.035)), '%.1f frames/s   poses missed %d (%.2f %%)%s' % (
+            fps, st['missed'], 100.0 * st['missed'] / seen if seen else 0.0,
+            ', %d of them shed (behind)' % st['shed'] if st['shed'] else ''), '0.3')
         gc.restore()
         if hasattr(canvas, 'blit') and canvas.supports_blit:
             canvas.blit(self.fig.bbox)
