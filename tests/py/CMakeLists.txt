@@ -133,8 +133,8 @@ set_tests_properties(py_test_crew_sim PROPERTIES LABELS unit TIMEOUT 900
   ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_LCMTYPES_PY=${_lcmpy};INSOLE_PYTHON=${INSOLE_PYTHON};${INSOLE_PYTHONPATH}")
 
 # The crew bus across two network namespaces (40 wearers x 2 feet, 10 minutes at real time, loss
-# per wearer) is a benchmark, not a ctest (about 35 minutes): tests/tools/crew_load.py, with its
-# command in docs/results.md#crew-load.
+# per wearer, the monitor's latency) is a benchmark, not a ctest (about 13 minutes, as root, with
+# --priority fifo on a shared computer): tests/tools/crew_load.py, its command in docs/results.md#crew-load.
 
 # The suites that run no compiled code of ours (the monitor, the plots, the docs and CLI-grammar
 # checks, the CSV and statistics helpers) get the label pyonly as well: the sanitizer preset

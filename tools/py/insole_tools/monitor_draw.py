@@ -4,12 +4,15 @@ stance/detector panels of one track over a time window, decimated (a 10-minute r
 detector points: drawn whole as lines they were a black block). The state comes from a
 monitor.Monitor; nothing here decides an alert."""
 import math
+import time
+from collections import deque
 
 from . import alerts as al
 from .monitor import BANNER_CALM, BANNER_RED, LETTER_OF_FOOT, PALETTE, PLOT_POINTS
 
 STATE_COLOURS = {'man down': BANNER_RED, 'standing': (0.85, 0.45, 0.0), 'link lost': (0.85, 0.45, 0.0)}
 SMOOTHED_COLOUR = 'k'
+TABLE_PT = 6.5  # the live table's monospace font size
 
 
 def decimate(seq, n):
@@ -203,11 +206,13 @@ class FastView:
       when its text changes (the link column is coarse for that: "ok 50 Hz" while the link is fresh).
     - Every frame: the background is restored, and the tracks (one LineCollection), the current
       positions (one scatter) and the name labels are drawn over it.
-    LCM's own thread goes on draining the socket into the subscription's queue while a frame is
-    drawn; the messages are handled between frames."""
+    The live monitor's receiver thread (Monitor.start_receiver) goes on taking messages while a
+    frame is drawn: snapshot() copies what a frame shows under the monitor's lock, render() draws
+    it without the lock; a frame that takes long only makes the frames fewer."""
 
     LIVE_POINTS = 250  # per track (the LineCollection of 80 tracks x 400 points was 20 ms a frame)
     MAX_ROWS = 48
+    ROWS_PER_FRAME = 12  # table rows re-rendered a frame at most (48 rows: each at most 0.4 s stale at 10 frames/s)
 
     def __init__(self, fig, mon):
         from matplotlib.collections import LineCollection
@@ -235,22 +240,23 @@ class FastView:
         self.ax_t.set_xlim(0, 1)
         self.ax_t.set_ylim(0, 1)
         step = 0.95 / self.MAX_ROWS
-        self.ax_t.text(0, 1, '%-13s%-17s%-10s%-7s%-6s%-10s%-13s%s' % (
-            'name', 'state', 'floor', 'hdg σ', 'fix', 'IMUs', 'link', 'batt'),
-            family='monospace', fontsize=6.5, va='top', fontweight='bold')
+        self.header = '%-13s%-17s%-10s%-7s%-6s%-10s%-13s%s' % (
+            'name', 'state', 'floor', 'hdg σ', 'fix', 'IMUs', 'link', 'batt')
         self.rows = []
         for k in range(self.MAX_ROWS):
             y = 1 - step * (k + 1)
             bg = Rectangle((0, y - step), 1, step, facecolor='white', edgecolor='none', animated=True)
             self.ax_t.add_patch(bg)
-            t = self.ax_t.text(0, y, '', family='monospace', fontsize=6.5, va='top', animated=True)
-            self.rows.append((bg, t))
+            self.rows.append((bg, y))
         self.row_text = [None] * self.MAX_ROWS
+        self.row_cursor = 0
+        self.full_redraws = 0  # frames that laid out the whole figure again (the plan's limits grew)
         self.banner_state = None
-        self.title = self.ax.set_title('', fontsize='medium')
         self.limits = None
         self.background = None
         self.sprites = {}
+        self.frame_at = deque(maxlen=21)
+        self.glyphs, self.glyph_dpi = {}, None
 
     def _row(self, r):
         state = r['state'] + ('' if r['state'] in ('unknown', 'moving') else ' %.0f s' % r['since_s'])
@@ -265,6 +271,12 @@ class FastView:
     def update(self):
         """Copy the state, draw the frame; returns the latency samples pending when the state was
         copied (the frame that shows them is drawn when this returns)."""
+        with self.mon.lock:
+            state = self.snapshot()
+        return self.render(state)
+
+    def snapshot(self):
+        """What the frame shows, copied from the monitor (call it holding mon.lock)."""
         import numpy as np
         mon = self.mon
         colours = wearer_colours(mon)
@@ -272,13 +284,15 @@ class FastView:
         for (wid, foot), tr in sorted(mon.tracks.items()):
             if not tr.rows:
                 continue
+            last = tr.last or tr.rows[-1]
             k = max(1, -(-tr.n_en // self.LIVE_POINTS))
             seg = tr.en[:tr.n_en:k]
             if (tr.n_en - 1) % k:
                 seg = np.vstack([seg, tr.en[tr.n_en - 1:tr.n_en]])
+            if last is not tr.rows[-1]:  # the newest pose, not kept in the track: the line ends there
+                seg = np.vstack([seg, [(last[2], last[1])]])
             segs.append(seg.copy())
             cols.append(colours[wid])
-            last = tr.rows[-1]
             pts.append((last[2], last[1]))
             labs[wid] = (last[2], last[1], tr.label().split('/')[0] + ((' F%+d' % last[10]) if last[11] > 0 else ''),
                          colours[wid])
@@ -286,6 +300,15 @@ class FastView:
         act = mon.active_at(None)
         pending = mon.latency.take() if mon.latency is not None else None
         n_w, n_t = len(mon.wearers()), len(mon.tracks)
+        return {'segs': segs, 'cols': cols, 'pts': pts, 'labs': labs, 'rows': rows, 'act': act,
+                'pending': pending, 'n_w': n_w, 'n_t': n_t, 'missed': mon.poses_missed, 'shed': mon.poses_shed,
+                'poses': mon.counts.get('INSOLE_POSE', 0)}
+
+    def render(self, st):
+        """Draw a snapshot(); returns its latency samples."""
+        import numpy as np
+        segs, cols, pts, labs, rows, act = st['segs'], st['cols'], st['pts'], st['labs'], st['rows'], st['act']
+        pending, n_w, n_t = st['pending'], st['n_w'], st['n_t']
         canvas = self.fig.canvas
         serious = [e for e in act if e.kind != al.STANDING]
         banner = (BANNER_RED if serious else ((0.95, 0.75, 0.35) if act else BANNER_CALM),
@@ -293,9 +316,10 @@ class FastView:
                       e for e in act if e.kind == al.STANDING])[:3]) + ('  (+%d more)' % (len(act) - 3) if len(act) > 3 else '')
                       if act else 'no alerts'), 'white' if serious else 'black')
         title = '%d wearers, %d tracks (live)' % (n_w, n_t)
-        full = self.background is None or self._limits(segs) or title != self.title.get_text()
+        # (the title is drawn every frame from the glyphs: a wearer joining redraws nothing else)
+        full = self.background is None or self._limits(segs)
         if full:
-            self.title.set_text(title)
+            self.full_redraws += 1
             canvas.draw()  # everything not animated: axes, ticks, grid, table header
             self.row_text = [None] * self.MAX_ROWS
             self.banner_state = None
@@ -311,15 +335,26 @@ class FastView:
             self.ax_banner.draw_artist(self.banner_text)
             self.banner_state = banner
             changed = True
-        for k, (bg, t) in enumerate(self.rows):
-            want = self._row(rows[k]) if k < len(rows) else ('', 'black')
-            if want != self.row_text[k]:
-                t.set_text(want[0])
-                t.set_color(want[1])
-                self.ax_t.draw_artist(bg)
-                self.ax_t.draw_artist(t)
-                self.row_text[k] = want
-                changed = True
+        # the table's rows whose text changed, re-rendered at most ROWS_PER_FRAME a frame (a row's
+        # glyphs cost milliseconds: 40 wearers' "stopped 12 s" change every second): a row whose
+        # state (its colour) changed first, the others in turn; all of them after a full redraw
+        want = [self._row(rows[k]) if k < len(rows) else ('', 'black') for k in range(self.MAX_ROWS)]
+        stale = [k for k in range(self.MAX_ROWS) if want[k] != self.row_text[k]]
+        if not full:
+            stale.sort(key=lambda k: (self.row_text[k] is not None and want[k][1] == self.row_text[k][1],
+                                      (k - self.row_cursor) % self.MAX_ROWS))
+            stale = stale[:self.ROWS_PER_FRAME]
+        renderer = canvas.get_renderer()
+        gc = renderer.new_gc()
+        if full:
+            self._text_at(renderer, gc, self.ax_t.transData.transform((0, 1)), self.header, 'black')
+        for k in stale:
+            bg, y = self.rows[k]
+            self.ax_t.draw_artist(bg)
+            self._text_at(renderer, gc, self.ax_t.transData.transform((0, y)), want[k][0], want[k][1])
+            self.row_text[k] = want[k]
+            self.row_cursor = (k + 1) % self.MAX_ROWS
+            changed = True
         if changed:
             self.background = canvas.copy_from_bbox(self.fig.bbox)
         self.lines.set_segments(segs)
@@ -329,8 +364,6 @@ class FastView:
         self.dots.set_edgecolors(cols)
         self.ax.draw_artist(self.lines)
         self.ax.draw_artist(self.dots)
-        renderer = canvas.get_renderer()
-        gc = renderer.new_gc()
         off = 7 * self.fig.dpi / 72.0
         box = self.ax.get_window_extent()
         for x, y, text, c in labs.values():
@@ -339,6 +372,16 @@ class FastView:
             px, py = px + off, py + off
             if box.x0 <= px and px + img.shape[1] <= box.x1 and box.y0 <= py and py + img.shape[0] <= box.y1:
                 renderer.draw_image(gc, px, py, img)
+        # the receiving figures, bottom right: the frame rate and the poses the monitor did not get
+        self.frame_at.append(time.monotonic())
+        fps = ((len(self.frame_at) - 1) / (self.frame_at[-1] - self.frame_at[0])
+               if len(self.frame_at) > 1 and self.frame_at[-1] > self.frame_at[0] else 0.0)
+        box = self.ax.get_window_extent()
+        self._text_at(renderer, gc, (box.x0, box.y1 + 2.2 * self.cell[1]), title, 'black')
+        seen = st['poses'] + st['missed']
+        self._text_at(renderer, gc, self.fig.transFigure.transform((0.505, 0.035)), '%.1f frames/s   poses missed %d (%.2f %%)%s' % (
+            fps, st['missed'], 100.0 * st['missed'] / seen if seen else 0.0,
+            ', %d of them shed (behind)' % st['shed'] if st['shed'] else ''), '0.3')
         gc.restore()
         if hasattr(canvas, 'blit') and canvas.supports_blit:
             canvas.blit(self.fig.bbox)
@@ -347,6 +390,40 @@ class FastView:
                                    'markers': [{'label': '', 'en': p, 'mid': tuple(sg[len(sg) // 2]), 'colour': c}
                                                for p, c, sg in zip(pts, cols, segs)]}
         return pending
+
+    def _glyph(self, ch):
+        """One character of the table's monospace font as an alpha mask in a fixed cell (rendered
+        once; the table and the figures line are composed from these: matplotlib lays out and
+        renders every glyph of a text at each draw, milliseconds a row)."""
+        import numpy as np
+        dpi = self.fig.dpi
+        if dpi != self.glyph_dpi:
+            self.glyphs, self.glyph_dpi = {}, dpi
+            self.cell = (max(1, int(round(TABLE_PT * 0.602 * dpi / 72.0))), int(math.ceil(TABLE_PT * 1.35 * dpi / 72.0)))
+        g = self.glyphs.get(ch)
+        if g is None:
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+            w, h = self.cell
+            f = Figure(figsize=(w / dpi, h / dpi), dpi=dpi)
+            f.patch.set_alpha(0)
+            f.text(0.0, 0.27, ch, fontsize=TABLE_PT, family='monospace', color='black', va='baseline')
+            cv = FigureCanvasAgg(f)
+            cv.draw()
+            g = self.glyphs[ch] = np.asarray(cv.buffer_rgba())[:h, :w, 3].copy()
+        return g
+
+    def _text_at(self, renderer, gc, xy_top_left, text, colour):
+        """Draw monospace text from the glyph cache, its top left at display point xy."""
+        import numpy as np
+        from matplotlib.colors import to_rgb
+        if not text:
+            return
+        mask = np.hstack([self._glyph(c) for c in text])
+        img = np.empty(mask.shape + (4,), dtype=np.uint8)
+        img[..., :3] = [int(round(255 * c)) for c in to_rgb(colour)]
+        img[..., 3] = mask
+        renderer.draw_image(gc, xy_top_left[0], xy_top_left[1] - mask.shape[0], img[::-1])
 
     def _sprite(self, text, colour):
         """The name label as an RGBA image, rendered once per text and colour (matplotlib lays
@@ -380,9 +457,12 @@ class FastView:
             (x0, x1), (y0, y1) = self.limits
             if x0 <= lo[0] and hi[0] <= x1 and y0 <= lo[1] and hi[1] <= y1:
                 return False
-        span = max(hi[0] - lo[0], hi[1] - lo[1], 10.0)
+        # a margin of 30 % of the span each side: a crew spreading out from its start point lays
+        # the figure out again (a full redraw, the live view's costliest frame) each time it grows
+        # by 60 %, a few times over a mission
+        span = max(hi[0] - lo[0], hi[1] - lo[1], 20.0)
         c = (lo + hi) / 2
-        half = 0.65 * span
+        half = 0.8 * span
         self.limits = ((c[0] - half, c[0] + half), (c[1] - half, c[1] + half))
         self.ax.set_xlim(*self.limits[0])
         self.ax.set_ylim(*self.limits[1])
