@@ -122,7 +122,7 @@ std::vector<std::string> rate_warnings(const nav::NavConfig& cfg, double rate_hz
                     format_number(kValidatedRateMaxHz) + " Hz; detector windows and noise figures are untested there");
     }
     if (!(rate_hz > 0.0)) return w;
-    // The SHOE window as nav::ShoeDetector sizes it (odd, 3..31 samples).
+    // The SHOE window as nav::ShoeDetector sizes it (odd, 3..31 samples; 2 below 71 Hz).
     const long n = nav::shoe_window_samples(cfg.shoe.window_s, rate_hz, 31);
     const double eff = static_cast<double>(n) / rate_hz;
     if (std::fabs(eff - cfg.shoe.window_s) > 0.25 * cfg.shoe.window_s) {

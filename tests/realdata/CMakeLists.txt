@@ -25,7 +25,7 @@ set(_realdata
   "openshoe_gx2_loop_mag_better|openshoe_gx2_loop|--mag-better|1"
   "xio_ximu_mag_within|xio_ximu|--mag|0"
   "rates_pyshoe_vicon_100hz|rates|--rates 100|0"
-  "rates_pyshoe_vicon_60hz|rates|--rates 60|1"
+  "rates_pyshoe_vicon_60hz|rates|--rates 60|0"
   "smooth_xio_ngimu|smooth|ngimu|1"
   "smooth_pyshoe_vicon|smooth|vicon|1"
   "stance_gaits_vicon|stance_gaits|vicon|0"

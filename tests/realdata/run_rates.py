@@ -11,6 +11,12 @@ linearly interpolated onto the uniform grid t_k = k / rate. The Vicon truth is i
 the same grid (its zero-velocity label by nearest sample). The recording keeps its INSOLE_INFO
 json (noise block included) with nominal_rate_hz set to the new rate. --trials N takes every
 (28 / N)-th trial in name order (default: all 28).
+
+Per trial it also prints the stance phases the replay found at each rate ("ph"; a running trial
+that loses its stances at a low rate shows it here), and the medians of the two halves used for
+cross-validation elsewhere (docs/results.md#stance-gaits: A = even, B = odd positions of the sorted
+trial list), so that a default chosen on one half can be reported on the other. INSOLE_CONFIG
+(realdata_common.config_args) applies to every replay, full rate and decimated.
 """
 import argparse
 import glob
@@ -20,7 +26,7 @@ import sys
 
 import numpy as np
 
-from realdata_common import REPO, datasets_dir, workdir, import_and_replay, insole_bin, run, score, table
+from realdata_common import REPO, config_args, csvio, datasets_dir, workdir, import_and_replay, insole_bin, run, score, table
 
 from insole_tools import importer  # noqa: E402  (PYTHONPATH=tools/py, set by ctest)
 
@@ -62,6 +68,11 @@ def decimate(rec, truth, rate, out_rec, out_truth):
             f.write('%.6f,%.6f,%.6f,%.6f,%d\n' % (grid[i], gx[i], gy[i], gz[i], int(zv[i])))
 
 
+def stance_phases(traj):
+    st = np.asarray(csvio.read_trajectory(traj)['stance'], dtype=int)
+    return int(np.sum(np.diff(np.r_[0, st]) == 1))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--trials', type=int, default=0, help='every (28/N)-th trial (default all)')
@@ -81,25 +92,34 @@ def main():
         rec, traj, truth = import_and_replay('pyshoe_vicon', f, wd)
         full = score.score_pyshoe(traj, truth)['armse_m']
         res[200.0].append(full)
-        row = {'trial': os.path.basename(f), '200 Hz': '%.3f' % full}
+        row = {'trial': os.path.basename(f), '200 Hz': '%.3f' % full, 'ph 200': stance_phases(traj)}
         for r in rates:
             stem = os.path.join(wd, '%s.%dhz' % (os.path.splitext(os.path.basename(f))[0], r))
             decimate(rec, truth, r, stem + '.lcmlog', stem + '.truth.csv')
-            p = run([b, 'replay', stem + '.lcmlog', '--csv', stem + '.traj.csv'])
+            p = run([b, 'replay', stem + '.lcmlog', '-o', stem + '.traj.csv'] + config_args())
             warned[r] += 'input rate' in p.stderr
             e = score.score_pyshoe(stem + '.traj.csv', stem + '.truth.csv')['armse_m']
             res[r].append(e)
             row['%d Hz' % r] = '%.3f (%.2fx)' % (e, e / full)
+            row['ph %d' % r] = stance_phases(stem + '.traj.csv')
         rows.append(row)
-    table(rows, ['trial', '200 Hz'] + ['%d Hz' % r for r in rates])
+    table(rows, ['trial', '200 Hz', 'ph 200'] + [c for r in rates for c in ('%d Hz' % r, 'ph %d' % r)])
     m0 = float(np.median(res[200.0]))
+    for name, sl in (('A (even positions)', slice(0, None, 2)), ('B (odd positions)', slice(1, None, 2))):
+        h0 = float(np.median(res[200.0][sl]))
+        print('half %s: median ARMSE %.3f m at 200 Hz; ' % (name, h0) + ', '.join(
+            '%.3f m at %d Hz (%.2fx, %d of %d trials over %.1fx)' % (
+                float(np.median(res[r][sl])), r, float(np.median(res[r][sl])) / h0,
+                sum(e > BOUND * e0 for e, e0 in zip(res[r][sl], res[200.0][sl])), len(res[r][sl]), BOUND)
+            for r in rates))
     ok = True
     for r in rates:
         m = float(np.median(res[r]))
         good = m <= BOUND * m0
         ok &= good
-        print('%d Hz: median ARMSE %.3f m vs %.3f m at 200 Hz: %.2fx <= %.1fx: %s (%d of %d replays warned about the rate)' % (
-            r, m, m0, m / m0, BOUND, 'PASS' if good else 'FAIL', warned[r], len(files)))
+        over = sum(e > BOUND * e0 for e, e0 in zip(res[r], res[200.0]))
+        print('%d Hz: median ARMSE %.3f m vs %.3f m at 200 Hz: %.2fx <= %.1fx: %s (%d of %d trials over %.1fx; %d of %d replays warned about the rate)' % (
+            r, m, m0, m / m0, BOUND, 'PASS' if good else 'FAIL', over, len(files), BOUND, warned[r], len(files)))
     json.dump({'trials': [os.path.basename(f) for f in files], 'armse_m': {str(k): v for k, v in res.items()}},
               open(os.path.join(wd, 'rates.json'), 'w'), indent=1)
     sys.exit(0 if ok else 1)

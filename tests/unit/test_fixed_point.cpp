@@ -79,6 +79,44 @@ TEST(FixedPoint, ShoeAgreesWithFloatOnASyntheticGait) {
     EXPECT_GE(agree, total - total / 1000) << agree << " of " << total;
 }
 
+// The window in samples from 50 to 1000 Hz (35 ms): the nearest odd number, at least 3, except 2
+// where 2 is nearer to 35 ms than 3 (below 71 Hz: a 3-sample minimum lost the running stances at
+// 60 Hz, docs/results.md#rates); and at 60 Hz, with its 2-sample window, the fixed-point
+// detector still decides as the float one on the synthetic gait.
+TEST(FixedPoint, ShoeWindowFollowsTheRateAndTwoSamplesAgreeWithFloat) {
+    const double w = nav::ShoeConfig{}.window_s;
+    const struct { double hz; int n; } table[] = {{50, 2}, {60, 2}, {70, 2}, {72, 3}, {100, 3}, {128, 5}, {200, 7},
+                                                   {250, 9}, {256, 9}, {400, 15}, {800, 29}, {1000, 31}};
+    for (const auto& r : table) EXPECT_EQ(nav::shoe_window_samples(w, r.hz, 31), r.n) << r.hz << " Hz";
+    nav::ShoeConfig cfg;
+    nav::ShoeDetector<double> fd;
+    fx::ShoeDetectorFx xd;
+    fd.configure(cfg, 60.0, 9.80665);
+    xd.configure(cfg, 60.0, 9.80665);
+    ASSERT_EQ(fd.window(), 2);
+    ASSERT_EQ(xd.window(), 2);
+    std::mt19937 rng(5);
+    std::normal_distribution<double> n(0.0, 1.0);
+    int agree = 0, total = 0, stance = 0, swing_stance = 0;
+    for (int k = 0; k < 60 * 120; ++k) {
+        const double ph = std::fmod(k / 60.0, 1.0);
+        const bool still = ph < 0.4;
+        const double amp = still ? 0.0 : std::sin(kPi * (ph - 0.4) / 0.6);
+        nav::Vec3<double> f(0.02 * n(rng) + 8.0 * amp, 0.02 * n(rng), -9.80665 + 0.02 * n(rng) + 5.0 * amp);
+        nav::Vec3<double> wv(0.002 * n(rng), 0.002 * n(rng) + 6.0 * amp, 0.002 * n(rng));
+        const std::int32_t fq[3] = {fx::accel_q(f.x()), fx::accel_q(f.y()), fx::accel_q(f.z())};
+        const std::int32_t wq[3] = {fx::gyro_q(wv.x()), fx::gyro_q(wv.y()), fx::gyro_q(wv.z())};
+        const bool a = fd.update(f, wv, 1.0 / 60.0), b = xd.update(fq, wq, 16667u);
+        agree += a == b ? 1 : 0;
+        stance += a ? 1 : 0;
+        swing_stance += a && amp > 0.2 ? 1 : 0;
+        ++total;
+    }
+    EXPECT_GT(stance, total / 4);  // the still 40 % of each stride, less the window's one-sample lag
+    EXPECT_EQ(swing_stance, 0);
+    EXPECT_GE(agree, total - total / 200) << agree << " of " << total;
+}
+
 // A fast gait whose stance never stops rolling (0.7 rad/s through the whole stance: T about
 // 1.6e5, ten times the power-law threshold at this swing level). Without the stride floor no
 // stance is found; with it every stride from the third on has one, none in the middle of a swing,

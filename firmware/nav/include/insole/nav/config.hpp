@@ -20,7 +20,8 @@ struct SensorNoise {
 
 struct ShoeConfig {
     // SHOE GLRT (Skog et al. 2010). The window is given in seconds so the same value serves
-    // 50-1000 Hz input; it is the nearest odd number of samples, 3..31 (shoe_window_samples).
+    // 50-1000 Hz input; it is the nearest odd number of samples, 3..31, or 2 below 71 Hz
+    // (shoe_window_samples).
     double window_s = 0.035;
     double sigma_a_m_s2 = 0.01;      // accelerometer noise std assumed by the test
     double sigma_w_rad_s = 0.1 * kPi / 180.0;  // gyro noise std assumed
@@ -44,17 +45,21 @@ struct ShoeConfig {
 };
 
 // The SHOE window in samples at `rate_hz`: the odd number nearest window_s * rate_hz (a tie, an
-// even product, goes up), clamped to [3, max_window]. Rounding to the nearest integer and then up
-// to odd made 35 ms at 100 Hz a 5-sample 50 ms window, which missed the short stances of running
-// (PyShoe Vicon trials decimated to 100 Hz: ARMSE up to 30x the 200 Hz figure; 3 samples: within
-// 1.1x on most, tests/realdata/run_rates.py). Rates where the product is odd or an exact even
-// number (200, 250, 256, 400 Hz) get the same window as before.
+// even product, goes up), clamped to [3, max_window], except that a product below 2.5 (35 ms
+// under 71 Hz) gives 2. Rounding to the nearest integer and then up to odd made 35 ms at 100 Hz
+// a 5-sample 50 ms window, which missed the short stances of running (PyShoe Vicon trials
+// decimated to 100 Hz: ARMSE up to 30x the 200 Hz figure; 3 samples: within 1.1x on most,
+// tests/realdata/run_rates.py); a 3-sample minimum did the same at 60 Hz (50 ms), where 2
+// samples (33 ms) are the nearest to 35 ms (docs/results.md#rates). Rates where the product is
+// odd or an exact even number (200, 250, 256, 400 Hz) get the same window as before.
 inline int shoe_window_samples(double window_s, double rate_hz, int max_window) {
-    const double k = (window_s * rate_hz - 1.0) * 0.5 + 0.5;  // w = 2 floor(k) + 1
+    const double p = window_s * rate_hz;
+    const double k = (p - 1.0) * 0.5 + 0.5;  // w = 2 floor(k) + 1
     long f = static_cast<long>(k);
     if (static_cast<double>(f) > k) --f;  // floor for negative k
     long w = 2 * f + 1;
     if (w < 3) w = 3;
+    if (p < 2.5) w = 2;  // 2 is nearer than 3 (and than 1, which is no window)
     if (w > max_window) w = max_window;
     return static_cast<int>(w);
 }
