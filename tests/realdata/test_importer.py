@@ -361,8 +361,8 @@ def test_rate_outside_the_validated_range_warns(tmp_path):
 
 
 def test_replay_of_a_60hz_recording_warns_and_counts_duplicates_and_gaps(tmp_path):
-    """The 60 Hz import replays with the rate warning (the 35 ms SHOE window cannot be 35 ms at
-    60 Hz), and insole replay's own summary counts the gaps it saw."""
+    """The 60 Hz import replays without a window warning (the 35 ms SHOE window is 2 samples,
+    33 ms, there), and insole replay's own summary counts the gaps it saw."""
     b = os.environ.get('INSOLE_BIN')
     if not b:
         pytest.skip('INSOLE_BIN not set (ctest sets it)')
@@ -377,7 +377,7 @@ def test_replay_of_a_60hz_recording_warns_and_counts_duplicates_and_gaps(tmp_pat
     r = subprocess.run([b, 'replay', out, '--csv', str(tmp_path / 't.csv')], stdout=subprocess.PIPE,
                        stderr=subprocess.PIPE, text=True)
     assert r.returncode == 0, r.stderr
-    assert 'warning: %s: input rate 60 Hz: shoe.window_s = 0.035 s is 3 samples = 0.050 s here' % out in r.stderr, r.stderr
+    assert 'shoe.window_s' not in r.stderr, r.stderr  # 35 ms is 2 samples at 60 Hz (-5 %): no warning
     assert '1 gaps > 1.5 periods' in r.stderr, r.stderr
 
 

@@ -327,10 +327,14 @@ TEST(ConfigRanges, RateWarnings) {
     const nav::NavConfig cfg;
     EXPECT_TRUE(config::rate_warnings(cfg, 200.0, "r").empty());
     EXPECT_TRUE(config::rate_warnings(cfg, 400.0, "r").empty());
-    // 60 Hz: inside the range, but the 35 ms SHOE window can only be 3 samples = 50 ms.
-    const auto w60 = config::rate_warnings(cfg, 60.0, "r");
+    // 60 Hz: the 35 ms SHOE window is 2 samples = 33 ms (-5 %): no warning; a 20 ms window
+    // cannot be shorter than those 2 samples.
+    EXPECT_TRUE(config::rate_warnings(cfg, 60.0, "r").empty());
+    nav::NavConfig short_window;
+    short_window.shoe.window_s = 0.02;
+    const auto w60 = config::rate_warnings(short_window, 60.0, "r");
     ASSERT_EQ(w60.size(), 1u);
-    EXPECT_EQ(w60[0], "r: input rate 60 Hz: shoe.window_s = 0.035 s is 3 samples = 0.050 s here (+43 %)");
+    EXPECT_EQ(w60[0], "r: input rate 60 Hz: shoe.window_s = 0.02 s is 2 samples = 0.033 s here (+67 %)");
     const auto w40 = config::rate_warnings(cfg, 40.0, "r");
     ASSERT_GE(w40.size(), 1u);
     EXPECT_EQ(w40[0], "r: input rate 40 Hz is outside the validated 50-1000 Hz; detector windows and noise figures are "
