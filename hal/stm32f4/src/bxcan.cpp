@@ -31,6 +31,37 @@ std::uint32_t pack(const std::uint8_t* d) {
 void unpack(std::uint32_t v, std::uint8_t* d) {
     for (int i = 0; i < 4; ++i) d[i] = static_cast<std::uint8_t>(v >> (8 * i));
 }
+
+constexpr std::uint32_t kAllRqcp = can::TSR_RQCP(0) | can::TSR_RQCP(1) | can::TSR_RQCP(2);
+
+// The three transmit mailboxes as the queue sees them.
+struct Mailboxes {
+    std::uint32_t* sent;
+    int empty_mailbox() const {
+        const std::uint32_t tsr = at(kBase + can::TSR);
+        for (unsigned mb = 0; mb < 3; ++mb)
+            if ((tsr & can::TSR_TME(mb)) != 0) return static_cast<int>(mb);
+        return -1;
+    }
+    void load(unsigned mb, const CanTxEntry& e) const {
+        at(kBase + can::TDTR(mb)) = e.dlc;
+        at(kBase + can::TDLR(mb)) = pack(e.data);
+        at(kBase + can::TDHR(mb)) = pack(e.data + 4);
+        at(kBase + can::TIR(mb)) = id_register(e.id, e.extended, e.rtr) | can::IR_TXRQ;
+        ++*sent;
+    }
+};
+
+// Interrupts off around the main loop's use of the queue (the CAN1_TX handler drains it too).
+// Saves and restores PRIMASK; a few hundred cycles at most (three mailbox loads).
+std::uint32_t irq_save() {
+    std::uint32_t primask;
+    __asm volatile("mrs %0, primask\n\tcpsid i" : "=r"(primask)::"memory");
+    return primask;
+}
+void irq_restore(std::uint32_t primask) { __asm volatile("msr primask, %0" ::"r"(primask) : "memory"); }
+
+BxCan1* g_tx_owner = nullptr;  // the instance the CAN1_TX interrupt serves
 }  // namespace
 
 Status BxCan1::init(std::uint32_t pclk1_hz, std::uint32_t bitrate) {
@@ -50,6 +81,10 @@ Status BxCan1::init(std::uint32_t pclk1_hz, std::uint32_t bitrate) {
     if (f != Status::Ok) return f;
     at(kBase + can::MCR) &= ~can::MCR_INRQ;
     if (!wait_inak(false)) return Status::Timeout;  // needs 11 recessive bits on the bus
+    g_tx_owner = this;
+    at(kBase + can::TSR) = kAllRqcp;
+    at(kBase + can::IER) = can::IER_TMEIE;
+    at(nvic::ISER(can::kIrqCan1Tx)) = 1u << (can::kIrqCan1Tx % 32u);
     ready_ = true;
     return Status::Ok;
 }
@@ -86,19 +121,25 @@ Status BxCan1::send(const CanFrame& frame) {
         ++counters_.bus_off;
         return Status::TransferError;
     }
-    const std::uint32_t tsr = at(kBase + can::TSR);
-    unsigned mb = 0;
-    while (mb < 3 && (tsr & can::TSR_TME(mb)) == 0) ++mb;
-    if (mb == 3) {
+    const std::uint32_t primask = irq_save();
+    const bool queued = queue_.push(frame);
+    load_mailboxes();
+    irq_restore(primask);
+    if (!queued) {
         ++counters_.tx_full;
         return Status::WouldBlock;
     }
-    at(kBase + can::TDTR(mb)) = frame.dlc;
-    at(kBase + can::TDLR(mb)) = pack(frame.data);
-    at(kBase + can::TDHR(mb)) = pack(frame.data + 4);
-    at(kBase + can::TIR(mb)) = id_register(frame.id, frame.extended, frame.rtr) | can::IR_TXRQ;
-    ++counters_.sent;
     return Status::Ok;
+}
+
+void BxCan1::load_mailboxes() {
+    Mailboxes mb{&counters_.sent};
+    queue_.drain(mb);
+}
+
+void BxCan1::on_tx_interrupt() {
+    at(kBase + can::TSR) = kAllRqcp;  // the level source of the interrupt
+    load_mailboxes();
 }
 
 Status BxCan1::receive(CanFrame& frame) {
@@ -123,3 +164,8 @@ Status BxCan1::receive(CanFrame& frame) {
 }
 
 }  // namespace hal::stm32f4
+
+extern "C" void CAN1_TX_IRQHandler() {
+    // Enabled only by init(), after it named the owner.
+    if (hal::stm32f4::g_tx_owner != nullptr) hal::stm32f4::g_tx_owner->on_tx_interrupt();
+}

@@ -63,6 +63,7 @@ inline constexpr std::uint32_t MCR = 0x000;
 inline constexpr std::uint32_t MSR = 0x004;
 inline constexpr std::uint32_t TSR = 0x008;
 inline constexpr std::uint32_t RF0R = 0x00C;
+inline constexpr std::uint32_t IER = 0x014;
 inline constexpr std::uint32_t ESR = 0x018;
 inline constexpr std::uint32_t BTR = 0x01C;
 constexpr std::uint32_t TIR(unsigned mb) { return 0x180u + 0x10u * mb; }   // tx mailbox id
@@ -89,6 +90,9 @@ inline constexpr std::uint32_t MCR_ABOM = 1u << 6;   // automatic bus-off recove
 inline constexpr std::uint32_t MSR_INAK = 1u << 0;
 inline constexpr std::uint32_t MSR_SLAK = 1u << 1;
 constexpr std::uint32_t TSR_TME(unsigned mb) { return 1u << (26u + mb); }
+constexpr std::uint32_t TSR_RQCP(unsigned mb) { return 1u << (8u * mb); }  // request completed, w1c
+inline constexpr std::uint32_t IER_TMEIE = 1u << 0;  // interrupt while an RQCPx bit is set
+inline constexpr unsigned kIrqCan1Tx = 19;
 inline constexpr std::uint32_t RF0R_FMP_MASK = 0x3u;
 inline constexpr std::uint32_t RF0R_FOVR = 1u << 4;
 inline constexpr std::uint32_t RF0R_RFOM = 1u << 5;
