@@ -62,6 +62,7 @@ std::uint32_t irq_save() {
 void irq_restore(std::uint32_t primask) { __asm volatile("msr primask, %0" ::"r"(primask) : "memory"); }
 
 BxCan1* g_tx_owner = nullptr;  // the instance the CAN1_TX interrupt serves
+CanTxQueue<BxCan1::kTxQueueDepth> g_tx_queue;  // .bss
 }  // namespace
 
 Status BxCan1::init(std::uint32_t pclk1_hz, std::uint32_t bitrate) {
@@ -122,7 +123,7 @@ Status BxCan1::send(const CanFrame& frame) {
         return Status::TransferError;
     }
     const std::uint32_t primask = irq_save();
-    const bool queued = queue_.push(frame);
+    const bool queued = g_tx_queue.push(frame);
     load_mailboxes();
     irq_restore(primask);
     if (!queued) {
@@ -132,10 +133,12 @@ Status BxCan1::send(const CanFrame& frame) {
     return Status::Ok;
 }
 
-void BxCan1::load_mailboxes() {
+__attribute__((noinline)) void BxCan1::load_mailboxes() {
     Mailboxes mb{&counters_.sent};
-    queue_.drain(mb);
+    g_tx_queue.drain(mb);
 }
+
+const CanTxQueueCounters& BxCan1::tx_queue() const { return g_tx_queue.counters(); }
 
 void BxCan1::on_tx_interrupt() {
     at(kBase + can::TSR) = kAllRqcp;  // the level source of the interrupt

@@ -35,7 +35,7 @@ public:
     Status receive(CanFrame& frame) override;
     Status set_filters(const CanFilter* filters, std::size_t n) override;
     const BxCanCounters& counters() const { return counters_; }
-    const CanTxQueueCounters& tx_queue() const { return queue_.counters(); }
+    const CanTxQueueCounters& tx_queue() const;
     // The CAN1_TX interrupt: acknowledges the completed mailboxes and refills them.
     void on_tx_interrupt();
 
@@ -44,7 +44,8 @@ private:
 
     bool ready_ = false;
     BxCanCounters counters_{};
-    CanTxQueue<kTxQueueDepth> queue_{};
+    // The queue itself is a static of bxcan.cpp (one CAN1): zero-initialized RAM, where a member
+    // would put its 256 bytes of zeros in .data (the object has a vtable) and so in flash.
 };
 
 }  // namespace hal::stm32f4
