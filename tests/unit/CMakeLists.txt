@@ -45,6 +45,13 @@ add_executable(test_board_identity test_board_identity.cpp)
 target_link_libraries(test_board_identity PRIVATE insole_protocol insole_app_common insole_hal insole_warnings
   GTest::gtest_main)
 gtest_discover_tests(test_board_identity PROPERTIES LABELS unit)
+# The bxCAN driver's software transmit queue (hal/include/hal/can_tx_queue.hpp) against a fake
+# 3-mailbox controller, and the board's worst CAN burst per output against its depth.
+add_executable(test_can_tx_queue test_can_tx_queue.cpp)
+target_include_directories(test_can_tx_queue PRIVATE ${PROJECT_SOURCE_DIR}/hal/stm32f4/include)
+target_link_libraries(test_can_tx_queue PRIVATE insole_protocol insole_app_common insole_hal insole_warnings
+  GTest::gtest_main)
+gtest_discover_tests(test_can_tx_queue PROPERTIES LABELS unit)
 
 # The host tools (sim/): recordings, the CLI toolkit and its reports.
 if(TARGET insole)
