@@ -34,20 +34,22 @@ void unpack(std::uint32_t v, std::uint8_t* d) {
 
 constexpr std::uint32_t kAllRqcp = can::TSR_RQCP(0) | can::TSR_RQCP(1) | can::TSR_RQCP(2);
 
-// The three transmit mailboxes as the queue sees them.
+// The three transmit mailboxes as the queue sees them: TSR's empty flags read once per drain
+// (a mailbox only empties by itself, so one that looked busy is at worst filled next time).
 struct Mailboxes {
     std::uint32_t* sent;
+    std::uint32_t empty = (at(kBase + can::TSR) >> 26) & 0x7u;  // TME0..2
     int empty_mailbox() const {
-        const std::uint32_t tsr = at(kBase + can::TSR);
         for (unsigned mb = 0; mb < 3; ++mb)
-            if ((tsr & can::TSR_TME(mb)) != 0) return static_cast<int>(mb);
+            if ((empty & (1u << mb)) != 0) return static_cast<int>(mb);
         return -1;
     }
-    void load(unsigned mb, const CanTxEntry& e) const {
+    void load(unsigned mb, const CanTxEntry& e) {
         at(kBase + can::TDTR(mb)) = e.dlc;
         at(kBase + can::TDLR(mb)) = pack(e.data);
         at(kBase + can::TDHR(mb)) = pack(e.data + 4);
         at(kBase + can::TIR(mb)) = id_register(e.id, e.extended, e.rtr) | can::IR_TXRQ;
+        empty &= ~(1u << mb);
         ++*sent;
     }
 };
