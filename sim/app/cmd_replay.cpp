@@ -45,7 +45,8 @@ the array fusion, configured from the "board" object of its INSOLE_INFO json. Ou
   --calib FILE     magnetometer calibration of 'insole calibrate' (identity without it)
   --detector-csv F per-stance magnetic features and detector decisions, one row per stance with
                    magnetic data: t,x,y,valid,psi_mag,psi_gyro,psi_ins,incl,mag_ut,glrt,qsf,iqsf,
-                   proposed,applied,innovation (radians, uT; x,y NED metres; applied = heading aid)
+                   proposed,applied,innovation,nis,suspended (radians, uT; x,y NED metres;
+                   applied = heading aid; nis, suspended: its consistency fall-back)
   --steps-csv F    one row per step: t,index,dx,dy,dz,run,rise,sigma_dz,kind,floor,floor_conf
                    (NED m; rise = height gained before the level constraint, m; sigma_dz the
                    step's own height std; kind 0 unknown, 1 level, 2/3 stair up/down, 4/5 ramp
@@ -247,16 +248,16 @@ protected:
 class DetectorCsv : public OptionalCsv {
 public:
     static constexpr const char* kHeader =
-        "t,x,y,valid,psi_mag,psi_gyro,psi_ins,incl,mag_ut,glrt,qsf,iqsf,proposed,applied,innovation";
+        "t,x,y,valid,psi_mag,psi_gyro,psi_ins,incl,mag_ut,glrt,qsf,iqsf,proposed,applied,innovation,nis,suspended";
     explicit DetectorCsv(const std::string& path) : OptionalCsv(path, "detector CSV", kHeader) {}
     template <typename S> void on_output(const nav::NavOutput<S>& o) {
         if (!f_ || !o.mag_event) return;
         const auto d = [](S v) { return static_cast<double>(v); };
-        std::fprintf(f_, "%.6f,%.4f,%.4f,%d,%.6f,%.6f,%.6f,%.6f,%.4f,%.6g,%d,%d,%d,%d,%.6f\n",
+        std::fprintf(f_, "%.6f,%.4f,%.4f,%d,%.6f,%.6f,%.6f,%.6f,%.4f,%.6g,%d,%d,%d,%d,%.6f,%.6g,%d\n",
                      static_cast<double>(o.t_us) * 1e-6, d(o.pos.x()), d(o.pos.y()), o.mag_valid ? 1 : 0,
                      d(o.mag_heading), d(o.gyro_heading), d(o.ins_heading), d(o.mag_inclination), d(o.mag_magnitude),
                      d(o.mag_glrt), o.det_qsf ? 1 : 0, o.det_iqsf ? 1 : 0, o.det_proposed ? 1 : 0, o.qsf ? 1 : 0,
-                     d(o.heading_innovation));
+                     d(o.heading_innovation), d(o.heading_nis), o.heading_suspended ? 1 : 0);
         ++rows_;
     }
     std::uint64_t rows() const { return rows_; }
@@ -567,9 +568,11 @@ int run_replay(const Args& argv) {
     }
     if (cfg.mag.method != 0)
         std::fprintf(stderr, "insole replay: heading aid %s: %u stances with magnetic features, %u missing, %u implausible "
-                     "|m|, %u detections, %u updates, %u rejected by the gate%s\n", args.value("--method")->c_str(),
+                     "|m|, %u detections, %u updates, %u rejected by the gate, %u suspended (%u suspensions by the "
+                     "consistency test)%s\n", args.value("--method")->c_str(),
                      res.health.mag_stances, res.health.mag_stances_missing, res.health.mag_rejected_magnitude,
                      res.health.heading_detections, res.health.heading_updates, res.health.heading_rejected_gate,
+                     res.health.heading_suspended, res.health.heading_suspensions,
                      !cfg.mag.initial_heading_from_mag ? ""
                      : res.health.heading_initialised ? "; start heading set from the magnetometer"
                                                       : "; start heading NOT set (no quasi-static stance)");

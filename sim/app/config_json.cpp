@@ -22,8 +22,9 @@ using nlohmann::json;
 static_assert(sizeof(nav::SensorNoise) == 4 * sizeof(double), "SensorNoise changed: update visit()");
 static_assert(sizeof(nav::ShoeConfig) == 11 * sizeof(double) + sizeof(double) /* bool, padded */,
               "ShoeConfig changed: update visit()");
-static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two bools, padded */ + 16 * sizeof(double) +
-                                            sizeof(double) /* gradient_term, padded */,
+static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two bools, padded */ + 19 * sizeof(double) +
+                                            sizeof(double) /* gradient_term, padded */ +
+                                            sizeof(double) /* consistency_window, padded */,
               "MagConfig changed: update visit()");
 static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 20 * sizeof(double) +
                                             sizeof(double) /* uint32, padded */ + sizeof(double) /* zupt_sigma_newest, padded */ +
@@ -78,6 +79,10 @@ template <typename V> void visit(nav::MagConfig& m, V& v) {
     v.field("iqsf_gyro_rate_rad", m.iqsf_gyro_rate_rad);
     v.field("heading_sigma_rad", m.heading_sigma_rad);
     v.field("gate_chi2", m.gate_chi2);
+    v.field("consistency_window", m.consistency_window);
+    v.field("consistency_sigma_rad", m.consistency_sigma_rad);
+    v.field("consistency_suspend", m.consistency_suspend);
+    v.field("consistency_resume", m.consistency_resume);
     v.field("initial_heading_from_mag", m.initial_heading_from_mag);
 }
 

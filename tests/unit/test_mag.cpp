@@ -515,6 +515,46 @@ TEST(NavigatorMag, StraightWalkAidsAndZuptIsUntouched) {
     EXPECT_TRUE(any_qsf);
 }
 
+TEST(NavigatorMag, ConsistencyFallBackSuspendsADriftingFieldOnly) {
+    // A straight walk (the gyro turns nothing) whose magnetic heading creeps 1.5 deg a step: iQSF
+    // passes every step (under its 2 deg/step), so without the fall-back every fix is applied and
+    // drags the heading along; with it (K = 8, sigma 2 deg, suspend 4, resume 2) the magnetic
+    // heading leaves the gyro's by more than a constant, the aid is suspended, counted, and stays
+    // so. A constant field never suspends it.
+    const auto creeping = [](int s, bool) {
+        const double h = 1.5 * kDeg * s;
+        return nav::Vec3<double>(20.0 * std::cos(h), 20.0 * std::sin(h), 44.0);
+    };
+    const auto constant = [](int, bool) { return nav::Vec3<double>(20.0, 0.0, 44.0); };
+    nav::NavConfig on = cfg_with(2);
+    on.mag.consistency_window = 8;
+    on.mag.consistency_sigma_rad = 2.0 * kDeg;
+    on.mag.consistency_suspend = 4.0;
+    on.mag.consistency_resume = 2.0;
+    nav::NavConfig off = on;
+    off.mag.consistency_window = 0;
+    nav::Navigator<double> a(on, 400.0), b(off, 400.0), c(on, 400.0);
+    std::vector<nav::NavOutput<double>> oa, ob;
+    Walk w1, w2, w3;
+    w1.run(a, 30, creeping, &oa);
+    w2.run(b, 30, creeping, &ob);
+    w3.run(c, 30, constant, nullptr);
+    EXPECT_GE(b.health().heading_detections, 20u);
+    EXPECT_EQ(b.health().heading_suspended, 0u);
+    EXPECT_EQ(a.health().heading_detections, b.health().heading_detections);
+    EXPECT_EQ(a.health().heading_suspensions, 1u);
+    EXPECT_GE(a.health().heading_suspended, 10u);
+    EXPECT_EQ(a.health().heading_updates + a.health().heading_suspended + a.health().heading_rejected_gate,
+              a.health().heading_detections);
+    ASSERT_FALSE(oa.empty());
+    EXPECT_TRUE(oa.back().heading_suspended);
+    // Suspended, the heading stays with the gyro's (0) instead of following the field's 45 deg.
+    EXPECT_LT(std::fabs(oa.back().euler.z()), std::fabs(ob.back().euler.z()) - 5.0 * kDeg);
+    EXPECT_GE(c.health().heading_updates, 20u);
+    EXPECT_EQ(c.health().heading_suspended, 0u);
+    EXPECT_EQ(c.health().heading_suspensions, 0u);
+}
+
 TEST(NavigatorMag, InnovationFailingTheGateIsCounted) {
     // The field is quasi-static but points 60 deg away from the INS heading (known to 0.1 deg):
     // every detection's innovation fails the chi-square gate; nothing is applied.

@@ -105,6 +105,7 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::heading_upd
     const S z = wrap_pi(mag_heading - mag_.offset - ins_yaw);
     out.heading_innovation = z;
     const S innov_var = h.lazyProduct(ekf_.P()).dot(h) + mag_.offset_var + r;  // lazy: no GEMV heap fallback
+    if (heading_suspended(mag_heading, out)) return;
     if (!(z * z <= S(mc.gate_chi2) * innov_var)) {
         ++health_.heading_rejected_gate;
         return;
@@ -117,6 +118,41 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::heading_upd
         out.qsf = true;
         mag_.yaw_after_stance = euler_from_dcm(x_.C).z();
     }
+}
+
+// The consistency fall-back (MagConfig::consistency_window): this fix's q against the gyro
+// heading into the window; true (counted, the fix not applied) while the window's mean q says the
+// magnetic heading disagrees with the gyro's by more than a constant. It suspends only on a full
+// window and resumes, with hysteresis, on the last K fixes.
+template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::heading_suspended(S mag_heading, NavOutput<S>& out) {
+    const MagConfig& mc = cfg_.mag;
+    const std::uint32_t k = mc.consistency_window < kMaxConsistencyWindow ? mc.consistency_window : kMaxConsistencyWindow;
+    out.heading_suspended = false;
+    if (k == 0u) return false;
+    HeadingAidState& m = mag_;
+    const S d = wrap_pi(mag_heading - m.gyro_heading);
+    const S e = m.mag_gyro_n == 0u ? S(0) : wrap_pi(d - m.mag_gyro_mean);
+    if (m.mag_gyro_n < kConsistencyMemory) ++m.mag_gyro_n;
+    m.mag_gyro_mean = m.mag_gyro_n == 1u ? d : wrap_pi(m.mag_gyro_mean + e / S(m.mag_gyro_n));
+    const S q = e * e / S(mc.consistency_sigma_rad * mc.consistency_sigma_rad);
+    out.heading_nis = q;
+    m.nis[m.nis_next] = q;
+    m.nis_next = m.nis_next + 1u >= k ? 0u : m.nis_next + 1u;
+    if (m.nis_count < k) ++m.nis_count;
+    if (m.nis_count < k) return m.suspended;
+    S sum = S(0);
+    for (std::uint32_t i = 0; i < k; ++i) sum += m.nis[i];
+    const S kk = S(k);
+    if (!m.suspended && !(sum <= S(mc.consistency_suspend) * kk)) {  // a NaN q suspends too
+        m.suspended = true;
+        ++health_.heading_suspensions;
+    } else if (m.suspended && sum < S(mc.consistency_resume) * kk) {
+        m.suspended = false;
+    }
+    if (!m.suspended) return false;
+    ++health_.heading_suspended;
+    out.heading_suspended = true;
+    return true;
 }
 
 // The start heading was a guess: turn the whole navigation frame (attitude, the trajectory so far
@@ -142,7 +178,8 @@ void Navigator<S, Pol>::set_heading_from_mag(S mag_heading, S ins_yaw, S var_yaw
     template void Navigator<S, P>::finish_stance(NavOutput<S>&);                                       \
     template void Navigator<S, P>::stance_headings(S, NavOutput<S>&);                                  \
     template bool Navigator<S, P>::stance_mag_features(const Vec3<S>&, NavOutput<S>&, MagStanceFeatures<S>&); \
-    template void Navigator<S, P>::heading_update(S, S, NavOutput<S>&);
+    template void Navigator<S, P>::heading_update(S, S, NavOutput<S>&);                                \
+    template bool Navigator<S, P>::heading_suspended(S, NavOutput<S>&);
 INSOLE_NAV_HEADING_AID(float, CovariancePredict::Structured)
 INSOLE_NAV_HEADING_AID(double, CovariancePredict::Structured)
 INSOLE_NAV_HEADING_AID(float, CovariancePredict::Dense)

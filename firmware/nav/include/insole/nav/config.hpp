@@ -113,7 +113,23 @@ struct MagConfig {
     // on its own calibration loop; docs/results.md#heading-sigma).
     double heading_sigma_rad = 12.0 * kPi / 180.0;
     double gate_chi2 = 6.63;               // innovation gate, chi2(1) at 99 %
+    // Consistency fall-back (docs/algorithms.md#heading-consistency). The aid's own innovations
+    // cannot show a heading-dependent magnetometer error (a calibration that leaves one, or none
+    // at all): the filter follows each fix. So each tested fix is compared with the gyro heading
+    // (the INS heading's changes without the magnetic corrections): d = wrap(psi_mag - psi_gyro),
+    // q = wrap(d - c)^2 / consistency_sigma_rad^2 with c the running mean of d over the earlier
+    // fixes (the last kConsistencyMemory, which follows the gyro's slow drift). Over the last
+    // consistency_window fixes (0 = off, at most kMaxConsistencyWindow) the aid is suspended when
+    // their mean q exceeds consistency_suspend and resumes when it falls below consistency_resume.
+    // Suspended, a fix changes neither the EKF nor the offset. Window and thresholds fitted on
+    // the sweep's seeds 1-5, reported on 6-10 (docs/results.md#heading-consistency).
+    std::uint32_t consistency_window = 0;
+    double consistency_sigma_rad = 2.0 * kPi / 180.0;
+    double consistency_suspend = 4.0;
+    double consistency_resume = 2.0;
 };
+inline constexpr std::uint32_t kMaxConsistencyWindow = 16;
+inline constexpr std::uint32_t kConsistencyMemory = 64;
 
 // The vertical channel (firmware/nav/include/insole/nav/height_aid.hpp, docs/algorithms.md#height-aid).
 inline constexpr int kMaxFloors = 8;

@@ -77,6 +77,7 @@ private:
     void stance_headings(S ins_yaw, NavOutput<S>& out);
     bool stance_mag_features(const Vec3<S>& ins_euler, NavOutput<S>& out, MagStanceFeatures<S>& f);
     void heading_update(S mag_heading, S ins_yaw, NavOutput<S>& out);
+    bool heading_suspended(S mag_heading, NavOutput<S>& out);  // the consistency fall-back
     // Once per run at most (MagConfig::initial_heading_from_mag); in src/navigator_heading.cpp.
     void set_heading_from_mag(S mag_heading, S ins_yaw, S var_yaw, NavOutput<S>& out);
 
@@ -92,6 +93,14 @@ private:
         S yaw_after_stance = S(0);  // INS yaw after the previous stance's heading update
         S offset = S(0);            // delta: psi_mag + D = psi + delta (heading_offset())
         S offset_var = S(0);        // its variance, from MagConfig::offset_sigma_rad
+        // The consistency fall-back (MagConfig::consistency_window): the running mean c of
+        // wrap(psi_mag - gyro_heading) over the tested fixes (n of them, capped at
+        // kConsistencyMemory), the last fixes' q in a ring, and whether the aid is suspended.
+        S mag_gyro_mean = S(0);
+        std::uint32_t mag_gyro_n = 0;
+        S nis[kMaxConsistencyWindow] = {};
+        std::uint32_t nis_next = 0, nis_count = 0;
+        bool suspended = false;
     };
 
     NavConfig cfg_;

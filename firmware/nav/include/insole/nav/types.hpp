@@ -79,6 +79,8 @@ struct HealthCounters {
     std::uint32_t heading_detections = 0;       // the selected detector passed
     std::uint32_t heading_updates = 0;          // heading measurements applied
     std::uint32_t heading_rejected_gate = 0;    // innovation failed the chi-square gate
+    std::uint32_t heading_suspended = 0;        // fixes not applied: the aid suspended (consistency)
+    std::uint32_t heading_suspensions = 0;      // times the consistency test suspended the aid
     std::uint32_t heading_initialised = 0;      // 1 once the start heading was set from the magnetometer
     std::uint32_t start_not_still = 0;          // AlignmentReport::not_still of the start (kAlign* bits)
     // Height aid (NavConfig::height).
@@ -155,6 +157,8 @@ template <typename S> struct NavOutput {
     bool mag_valid = false;                   // features valid (enough samples, plausible |m|)
     bool det_qsf = false, det_iqsf = false, det_proposed = false;  // each detector's decision
     S heading_innovation = S(0);              // z = wrap(psi_mag - psi_ins) when tested
+    S heading_nis = S(0);                     // its consistency statistic q (MagConfig::consistency_window)
+    bool heading_suspended = false;           // the aid suspended at this fix (consistency)
     // Vertical channel (insole/nav/height_aid.hpp).
     std::int16_t floor = 0;                   // floor index (the site's, or 0 = the start level)
     S floor_confidence = S(0);                // probability that `floor` is right, 0..1
