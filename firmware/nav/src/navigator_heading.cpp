@@ -123,7 +123,8 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::heading_upd
 // The consistency fall-back (MagConfig::consistency_window): this fix's q against the gyro
 // heading into the window; true (counted, the fix not applied) while the window's mean q says the
 // magnetic heading disagrees with the gyro's by more than a constant. It suspends only on a full
-// window and resumes, with hysteresis, on the last K fixes.
+// window and resumes, with hysteresis, on the last K fixes; the aid starts once the first K
+// fixes are consistent (they are tested, not applied).
 template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::heading_suspended(S mag_heading, NavOutput<S>& out) {
     const MagConfig& mc = cfg_.mag;
     const std::uint32_t k = mc.consistency_window < kMaxConsistencyWindow ? mc.consistency_window : kMaxConsistencyWindow;
@@ -139,7 +140,11 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::heading_sus
     m.nis[m.nis_next] = q;
     m.nis_next = m.nis_next + 1u >= k ? 0u : m.nis_next + 1u;
     if (m.nis_count < k) ++m.nis_count;
-    if (m.nis_count < k) return m.suspended;
+    if (m.nis_count < k) {  // not yet shown consistent: the first K fixes are only tested
+        ++health_.heading_suspended;
+        out.heading_suspended = true;
+        return true;
+    }
     S sum = S(0);
     for (std::uint32_t i = 0; i < k; ++i) sum += m.nis[i];
     const S kk = S(k);
