@@ -14,6 +14,7 @@ namespace insole::nav {
 // selected one passes, a heading update.
 template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::finish_stance(NavOutput<S>& out) {
     const MagConfig& mc = cfg_.mag;
+    out.heading_suspended = false;  // set again only when this stance's fix is tested
     if (mag_.acc.mag_samples() < (mc.min_samples < 1u ? 1u : mc.min_samples)) {
         // A real step's stance without magnetic data (dead or absent magnetometer) breaks the
         // detector's chain of consecutive steps; a short blip in the swing is ignored.

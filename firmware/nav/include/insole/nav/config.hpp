@@ -121,8 +121,10 @@ struct MagConfig {
     // fixes (the last kConsistencyMemory, which follows the gyro's slow drift). Over the last
     // consistency_window fixes (0 = off, at most kMaxConsistencyWindow) the aid is suspended when
     // their mean q exceeds consistency_suspend and resumes when it falls below consistency_resume.
-    // Suspended, a fix changes neither the EKF nor the offset. Window and thresholds fitted on
-    // the sweep's seeds 1-5, reported on 6-10 (docs/results.md#heading-consistency).
+    // Suspended, a fix changes neither the EKF nor the offset; the first K fixes are only tested.
+    // Off by default; tools/configs/heading_consistency.json turns it on with K = 16, the values
+    // below fitted on the quiet office's seeds 1-5 and reported on 6-10
+    // (docs/results.md#heading-consistency).
     std::uint32_t consistency_window = 0;
     double consistency_sigma_rad = 2.0 * kPi / 180.0;
     double consistency_suspend = 4.0;
