@@ -106,6 +106,21 @@ def test_a_detector_csv_may_be_empty(tmp_path):
     assert len(csvio.read_detector(p)['t']) == 0
 
 
+def test_the_detector_csv_with_the_fall_back_columns_and_the_one_before(tmp_path):
+    new = tmp_path / 'new.det.csv'
+    new.write_text(','.join(csvio.DETECTOR_COLUMNS) + '\n' + ','.join(['1'] * 15) + ',3.5,1\n')
+    d = csvio.read_detector(str(new))
+    assert d['nis'][0] == 3.5 and d['suspended'][0] == 1
+    old = tmp_path / 'old.det.csv'
+    old.write_text(','.join(csvio.DETECTOR_COLUMNS_V1) + '\n' + ','.join(['1'] * 15) + '\n')
+    d = csvio.read_detector(str(old))
+    assert np.isnan(d['nis'][0]) and d['suspended'][0] == 0 and d['innovation'][0] == 1
+    bad = tmp_path / 'bad.det.csv'
+    bad.write_text(','.join(csvio.DETECTOR_COLUMNS_V1) + ',nis\n')
+    with pytest.raises(csvio.CsvError, match='line 1'):
+        csvio.read_detector(str(bad))
+
+
 def test_a_tool_reports_the_reader_error_and_fails(tmp_path):
     """Through a CLI (score loop): the one-line error names the file, the line and the field."""
     p = write(tmp_path, HEADER + '\n' + ROW + '\n' + ROW.replace('0.5', 'x') + '\n')

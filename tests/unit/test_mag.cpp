@@ -548,8 +548,11 @@ TEST(NavigatorMag, ConsistencyFallBackSuspendsADriftingFieldOnly) {
               a.health().heading_detections);
     ASSERT_FALSE(oa.empty());
     EXPECT_TRUE(oa.back().heading_suspended);
-    // Suspended, the heading stays with the gyro's (0) instead of following the field's 45 deg.
-    EXPECT_LT(std::fabs(oa.back().euler.z()), std::fabs(ob.back().euler.z()) - 5.0 * kDeg);
+    // Suspended, the heading stays with the gyro's (0: 1e-4 deg at the end); without the
+    // fall-back the creeping field drags it (0.56 deg at the end of this walk: the gate refuses
+    // the larger innovations, so it does not follow the field's 45 deg).
+    EXPECT_LT(std::fabs(oa.back().euler.z()), 0.05 * kDeg);
+    EXPECT_GT(std::fabs(ob.back().euler.z()), 0.3 * kDeg);
     EXPECT_GE(c.health().heading_updates, 15u);
     EXPECT_LE(c.health().heading_suspended, 8u);  // only the first window, tested before the aid starts
     EXPECT_EQ(c.health().heading_suspensions, 0u);

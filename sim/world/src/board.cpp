@@ -14,7 +14,6 @@ namespace insole::world {
 namespace {
 
 using detail::Fields;
-constexpr double kDeg = nav::kPi / 180.0;
 
 Mat3d to_mat(const Eigen::Matrix3d& m) {
     Mat3d o{};

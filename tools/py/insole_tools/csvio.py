@@ -26,8 +26,11 @@ TRAJECTORY_COLUMNS_NO_FLOOR = TRAJECTORY_COLUMNS[:-1]  # the header before the f
 # horizontal and vertical (m).
 SMOOTHED_COLUMNS = TRAJECTORY_COLUMNS_NO_FLOOR + ('sigma_h', 'sigma_v')
 LANDMARK_COLUMNS = ('landmark', 'crossing', 't', 'x', 'y', 'z')  # sim/world simulate.hpp
-DETECTOR_COLUMNS = ('t', 'x', 'y', 'valid', 'psi_mag', 'psi_gyro', 'psi_ins', 'incl', 'mag_ut', 'glrt', 'qsf', 'iqsf',
-                    'proposed', 'applied', 'innovation')  # insole replay --detector-csv (cmd_replay.cpp)
+# insole replay --detector-csv (cmd_replay.cpp); one written before the heading aid's consistency
+# fall-back has no nis, suspended (read as NaN, 0).
+DETECTOR_COLUMNS_V1 = ('t', 'x', 'y', 'valid', 'psi_mag', 'psi_gyro', 'psi_ins', 'incl', 'mag_ut', 'glrt', 'qsf',
+                       'iqsf', 'proposed', 'applied', 'innovation')
+DETECTOR_COLUMNS = DETECTOR_COLUMNS_V1 + ('nis', 'suspended')
 
 
 class CsvError(ValueError):
@@ -133,15 +136,20 @@ def read_table(path, required=(), exact=None, text=(), finite=True, min_rows=1):
     return out
 
 
+def _first_line(path):
+    """The header line, or '' when the file cannot be read (read_table reports that)."""
+    try:
+        with open(path, newline='') as f:
+            return f.readline().rstrip('\r\n')
+    except OSError:
+        return ''
+
+
 def read_trajectory(path, finite=True, min_rows=1):
     """A trajectory CSV of `insole replay -o` (or a simulator truth, the same columns), one written
     before the floor column (read with floor 0), or of `insole smooth -o` (the columns before the
     floor, and sigma_h, sigma_v; read with floor 0)."""
-    try:
-        with open(path, newline='') as f:
-            first = f.readline().rstrip('\r\n')
-    except OSError:
-        first = ''  # read_table reports it
+    first = _first_line(path)
     for cols in (SMOOTHED_COLUMNS, TRAJECTORY_COLUMNS_NO_FLOOR):
         if first == ','.join(cols):
             out = read_table(path, exact=cols, finite=finite, min_rows=min_rows)
@@ -158,7 +166,13 @@ def read_truth(path, min_rows=1):
 
 def read_detector(path):
     """The per-stance CSV of `insole replay --detector-csv`: may have no rows (no stance with
-    magnetic data), and an invalid stance's features may be NaN."""
+    magnetic data), and an invalid stance's features may be NaN. One written before the
+    consistency fall-back (no nis, suspended) is read with nis NaN and suspended 0."""
+    if _first_line(path) == ','.join(DETECTOR_COLUMNS_V1):
+        out = read_table(path, exact=DETECTOR_COLUMNS_V1, finite=False, min_rows=0)
+        out['nis'] = np.full(len(out['t']), np.nan)
+        out['suspended'] = np.zeros(len(out['t']))
+        return out
     return read_table(path, exact=DETECTOR_COLUMNS, finite=False, min_rows=0)
 
 
