@@ -1,5 +1,6 @@
 // CAN frame decoder: 2 bytes id, 1 byte flags (bit0 extended, bit1 rtr, bits 4..7 dlc 0..15),
-// then up to 8 data bytes. Properties: a decoded value re-encodes to the same raw bits, the
+// then up to 8 data bytes. Properties: a decoded frame's id is its message's id at the decoded
+// node (docs/protocol.md#can-node), a decoded value re-encodes to the same raw bits, the
 // decoder's counters add up, decode_command agrees with decode.
 #include "fuzz_util.hpp"
 
@@ -23,7 +24,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto& c = dec.counters();
     if (c.ok + c.unknown_id + c.bad_dlc + c.rtr != 1) insole::fuzz::violated("counters");
     if (st == DecodeStatus::Ok) {
-        if (d.message == nullptr || d.message->id != f.id) insole::fuzz::violated("message");
+        if (d.message == nullptr) insole::fuzz::violated("message");
+        std::uint32_t base = 0;
+        std::uint8_t node = 0;
+        const bool noded = split_id(f.id, base, node);
+        if (!noded) insole::fuzz::violated("decoded an id outside the node scheme");
+        if (base != d.message->id || node != d.node || node_id(d.message->id, d.node) != f.id)
+            insole::fuzz::violated("message id and node do not give the frame's id");
         for (std::uint8_t i = 0; i < d.message->signal_count; ++i) {
             const SignalDef& sig = d.message->signals[i];
             const double v = d.values[i];
@@ -39,7 +46,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         insole::fuzz::violated("message set on a rejected frame");
     }
     CommandValues cv;
-    if (decode_command(f, cv) && (st != DecodeStatus::Ok || f.id != kIdCommand))
+    if (decode_command(f, cv) && (st != DecodeStatus::Ok || d.message->id != kIdCommand || d.node != 0))
         insole::fuzz::violated("decode_command accepted a frame decode rejects");
     return 0;
 }
