@@ -91,7 +91,10 @@ template <typename S> int soak(double hours, const std::string& scenario_name, s
     double sim_wall = 0.0, pipe_wall = 0.0;
 
     std::vector<std::uint8_t> bytes;  // one chunk's recording; its buffer is reused
-    for (std::uint64_t k = 0; static_cast<double>(last_t_us) * 1e-6 < target_s; ++k) {
+    // Chunk after chunk until the pipeline's callback has moved last_t_us past the target (a
+    // condition on a variable the loop body changes only through that callback).
+    for (std::uint64_t k = 0;; ++k) {
+        if (static_cast<double>(last_t_us) * 1e-6 >= target_s) break;
         const auto s0 = std::chrono::steady_clock::now();
         simulate_to_memory(scenario, board, seed0 + k, scratch, bytes);
         const auto s1 = std::chrono::steady_clock::now();

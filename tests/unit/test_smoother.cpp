@@ -13,7 +13,9 @@
 #include <vector>
 
 // lcm-gen's static hash cache (checkin_t::getHash) trips GCC's maybe-uninitialized when inlined.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <insole/checkin_t.hpp>
 
 #include "checkins.hpp"

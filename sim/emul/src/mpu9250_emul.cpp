@@ -168,7 +168,7 @@ void Mpu9250Emul::run_sample(std::uint64_t t) {
         const Vec3 w = rate_(t);
         const double fa[3] = {f.x, f.y, f.z};
         const double wa[3] = {w.x, w.y, w.z};
-        for (int i = 0; i < 3; ++i) {
+        for (std::size_t i = 0; i < 3; ++i) {
             put_be(&regs_[mr::ACCEL_XOUT_H + 2 * i], saturate16(fa[i] * a_scale));
             put_be(&regs_[mr::GYRO_XOUT_H + 2 * i], saturate16(wa[i] * g_scale));
         }
