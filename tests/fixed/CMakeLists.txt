@@ -10,7 +10,9 @@ set(_fixed_loops 1)
 add_test(NAME fixed_point_agreement_mall
   COMMAND bash ${fixed_script} --insole $<TARGET_FILE:insole> --agree $<TARGET_FILE:insole_fixed_agree>
     --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/mall --loops ${_fixed_loops})
-set_tests_properties(fixed_point_agreement_mall PROPERTIES LABELS unit TIMEOUT 300
+# Label long as well: eleven simulated minutes through the CLI, which the sanitizer preset leaves
+# out (a minute each under ASan); test_nav_core's FixedPoint cases run the same detectors there.
+set_tests_properties(fixed_point_agreement_mall PROPERTIES LABELS "unit;long" TIMEOUT 300
   FIXTURES_SETUP insole_fixed_vectors)
 # The same with the optional fourth GLRT term on (the array-gradient spread; off by default), at
 # a sigma_grad (0.034 uT, the mall's labelled figure) where it moves T by ~1-4 on many steps.
@@ -18,7 +20,7 @@ add_test(NAME fixed_point_agreement_mall_gradient
   COMMAND bash ${fixed_script} --insole $<TARGET_FILE:insole> --agree $<TARGET_FILE:insole_fixed_agree>
     --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/mall_gradient --loops ${_fixed_loops}
     --config ${CMAKE_CURRENT_SOURCE_DIR}/gradient_on.json)
-set_tests_properties(fixed_point_agreement_mall_gradient PROPERTIES LABELS unit TIMEOUT 300
+set_tests_properties(fixed_point_agreement_mall_gradient PROPERTIES LABELS "unit;long" TIMEOUT 300
   FIXTURES_SETUP insole_fixed_vectors_gradient)
 
 find_program(INSOLE_QEMU_ARM qemu-system-arm)
