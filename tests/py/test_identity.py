@@ -2,8 +2,8 @@
   - a message encoded with the previous layout (pose_v1_t, step_v1_t, health_v1_t, pose_batch_v1_t:
     an older sender) is read by lcmtypes.decode as the current type with the wearer unknown;
   - the channel convention parses and builds (INSOLE_POSE/7/L);
-  - a recording made by the previous code (the baseline build, $INSOLE_BASELINE_BIN, default
-    /work/ci/build/host/bin/insole; generated here, never committed) replays with this build to
+  - a recording made by the previous code (the baseline build named by $INSOLE_BASELINE_BIN;
+    skipped without one; generated here, never committed) replays with this build to
     the same trajectory as the previous code's own replay; and what the previous code publishes on
     LCM (captured by lcm-logger in a private network namespace) reads with the wearer unknown."""
 import csv
@@ -23,7 +23,9 @@ from test_monitor import netns_available  # noqa: E402
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, '..', '..'))
 BIN = os.environ.get('INSOLE_BIN') or os.path.join(REPO, 'build', 'host', 'bin', 'insole')
-OLD = os.environ.get('INSOLE_BASELINE_BIN') or '/work/ci/build/host/bin/insole'
+# A build of the code before the identity change, given by path: no default, since a default path
+# could hold a build of the current code and the comparison would then fail for no fault of it.
+OLD = os.environ.get('INSOLE_BASELINE_BIN', '')
 LOGGER = os.environ.get('LCM_LOGGER') or shutil.which('lcm-logger')
 URL = 'udpm://239.255.76.67:7667?ttl=0'
 
@@ -102,8 +104,10 @@ def rows(path):
 
 @pytest.fixture(scope='module')
 def old_recording(tmp_path_factory):
+    if not OLD:
+        pytest.skip('no baseline build of the previous code (set INSOLE_BASELINE_BIN to one)')
     if not os.access(OLD, os.X_OK):
-        pytest.skip('baseline build of the previous code not found at %s (set INSOLE_BASELINE_BIN)' % OLD)
+        pytest.skip('baseline build of the previous code not found at %s (INSOLE_BASELINE_BIN)' % OLD)
     d = tmp_path_factory.mktemp('old')
     rec = str(d / 'old.lcm')
     r = subprocess.run([OLD, 'sim', 'straight', '-o', rec, '--seed', '5'], capture_output=True, text=True, timeout=120)
