@@ -92,6 +92,9 @@ add_test(NAME py_test_plots COMMAND ${_pytest} ${_py}/test_plots.py)
 set_tests_properties(py_test_plots PROPERTIES LABELS py TIMEOUT 300 ENVIRONMENT "INSOLE_PYTHON=${INSOLE_PYTHON};${INSOLE_PYTHONPATH}")
 add_test(NAME py_test_field_stats COMMAND ${_pytest} ${_py}/test_field_stats.py)
 set_tests_properties(py_test_field_stats PROPERTIES LABELS py TIMEOUT 120 ENVIRONMENT "${INSOLE_PYTHONPATH}")
+# The shoe's magnetometer iron from the gyro over strides (mag-iron), on synthetic strides.
+add_test(NAME py_test_mag_iron COMMAND ${_pytest} ${_py}/test_mag_iron.py)
+set_tests_properties(py_test_mag_iron PROPERTIES LABELS py TIMEOUT 120 ENVIRONMENT "${INSOLE_PYTHONPATH}")
 # The one trajectory/truth CSV reader of the Python tools: each error names file, line and field.
 add_test(NAME py_test_csvio COMMAND ${_pytest} ${_py}/test_csvio.py)
 set_tests_properties(py_test_csvio PROPERTIES LABELS py TIMEOUT 120 ENVIRONMENT "${INSOLE_PYTHONPATH}")
@@ -139,7 +142,7 @@ set_tests_properties(py_test_crew_sim PROPERTIES LABELS unit TIMEOUT 900
 # The suites that run no compiled code of ours (the monitor, the plots, the docs and CLI-grammar
 # checks, the CSV and statistics helpers) get the label pyonly as well: the sanitizer preset
 # leaves them out (tools/test), since nothing of theirs is instrumented there.
-foreach(_t monitor monitor_alerts monitor_crew monitor_window monitor_latency gait_stats plots field_stats
+foreach(_t monitor monitor_alerts monitor_crew monitor_window monitor_latency gait_stats plots field_stats mag_iron
         csvio nav_function_length cli_grammar)
   if(TEST py_test_${_t})
     set_property(TEST py_test_${_t} APPEND PROPERTY LABELS pyonly)

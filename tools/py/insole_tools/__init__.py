@@ -26,4 +26,5 @@ VERBS = {
     'stance-cv': ('stance_cv', 'stance detection across gaits: evaluate, and fit the defaults by cross-validation'),
     'export': ('export', 'pose tracks of an LCM log as GeoJSON and Foxglove MCAP (insole export)'),
     'doc-commands': ('doc_commands', 'the README\'s command table from insole --help (--write / --check)'),
+    'mag-iron': ('mag_iron', 'the shoe\'s magnetometer iron from the gyro over strides, and how constant the field is'),
 }
