@@ -24,6 +24,8 @@ set(_realdata
   "openshoe_gx2_loop_mag_within|openshoe_gx2_loop|--mag|0"
   "openshoe_gx2_loop_mag_better|openshoe_gx2_loop|--mag-better|1"
   "xio_ximu_mag_within|xio_ximu|--mag|0"
+  "mti_mag_field|mti_mag|field|0"
+  "mti_mag_outdoor|mti_mag|outdoor|0"
   "rates_pyshoe_vicon_100hz|rates|--rates 100|0"
   "rates_pyshoe_vicon_60hz|rates|--rates 60|0"
   "smooth_xio_ngimu|smooth|ngimu|1"

@@ -117,12 +117,13 @@ def replay_method(rec, wd, method, calib=None, tag=None):
 
 
 def calibrate(rec, wd, method='ellipse'):
-    """insole calibrate on the recording's own stances: (calib path or None, one-line reason)."""
+    """insole calibrate on the recording's own stances: (calib path or None, one-line reason).
+    method None: no --method, what a user with no options gets."""
     out = os.path.join(wd, os.path.splitext(os.path.basename(rec))[0] + '.calib.json')
     if os.path.exists(out):
         os.remove(out)
     b = insole_bin()
-    cmd = [b, 'calibrate', rec, '-o', out, '--method', method]
+    cmd = [b, 'calibrate', rec, '-o', out] + (['--method', method] if method else [])
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     last = (p.stderr.strip().splitlines() or [''])[-1].replace('insole calibrate: ', '')
     if p.returncode != 0 or not os.path.exists(out):
