@@ -28,7 +28,7 @@ import sys
 
 import numpy as np
 
-from realdata_common import REPO, datasets_dir, workdir, insole_bin, run, table, calibrate, csvio
+from realdata_common import REPO, datasets_dir, workdir, insole_bin, run, calibrate, csvio, mag_axis_check
 from insole_tools import mag_iron
 
 W10 = 10.0  # metres at each end of a straight walk over which its course is taken
@@ -110,7 +110,7 @@ def replay(rec, tag, method='zupt', calib=None, config=None):
         cmd += ['--config', config]
     p = run(cmd)
     u = re.search(r'(\d+) updates', p.stderr)
-    return csvio.read_trajectory(traj), csvio.read_detector(det), int(u.group(1)) if u else 0, traj
+    return csvio.read_trajectory(traj), csvio.read_detector(det), int(u.group(1)) if u else 0, det
 
 
 def detector_config():
@@ -201,12 +201,12 @@ def field(D, wd):
         stem = os.path.basename(src)[:-len('_imu.csv')]
         rec = recs[stem]
         calib, why = calibrate(rec, wd, method=None)
-        tz, dz, _, _ = replay(rec, 'zupt')
+        tz, dz, _, dzp = replay(rec, 'zupt')
         tp, _, up, _ = replay(rec, 'proposed', 'proposed', calib)  # uncalibrated where refused
         cj, fi = session_iron(stem, iron_windows, wd)
         ti, di, ui, _ = replay(rec, 'iron', 'proposed', cj)
         r = {'recording': stem, 'calibration': 'ok' if calib else short_reason(why), 'updates': up, 'iron_updates': ui,
-             **stance_terms(dz, mc), 'iron': fi, 'iron_terms': stance_terms(di, mc)}
+             **stance_terms(dz, mc), 'iron': fi, 'iron_terms': stance_terms(di, mc), 'axes': mag_axis_check(dzp)}
         straight = [w for w in STRAIGHT if src.endswith(w + '_imu.csv')]
         if straight:
             g, _ = course_change(*gnss_path(os.path.join(D, straight[0])))
@@ -224,21 +224,23 @@ def field(D, wd):
                     bad.append('%s: %d heading updates%s on a recording with nothing to judge them by' % (stem, u, name))
         rows.append(r)
     print('GLRT: sigma_m %.2f uT, sigma_I %.2f deg, sigma_psi %.2f deg, gamma %.2f, W %d. (x N): the median |step change| '
-          'over sigma. Iron: mag-iron fitted on the other recordings of the session, its residual on this one. Last '
+          'over sigma; turn slope: the stance magnetic heading change against the gyro\'s on steps turning > 20 deg (+1 when the axes are right). Iron: mag-iron fitted on the other recordings of the session, its residual on this one. Last '
           'column: outdoor straight walks |end heading error| vs the GNSS course, pure ZUPT / proposed / proposed with '
           'the session iron (deg); the others: the largest distance of the aided tracks from pure ZUPT\'s' % (
               mc['sigma_mag_ut'], math.degrees(mc['sigma_incl_rad']), math.degrees(mc['sigma_psi_rad']), mc['gamma'],
               mc['window_steps']))
-    print('| recording | stances | median \\|m\\| (uT) | median I (deg) | \\|d\\|m\\|\\| uT (% of \\|m\\|, x sigma_m) | '
+    print('| recording | stances | median \\|m\\| (uT) | median I (deg), turn slope (turns) | \\|d\\|m\\|\\| uT (% of \\|m\\|, x sigma_m) | '
           '\\|dI\\| deg (x sigma_I) | \\|d_k\\| deg (x sigma_psi) | GLRT T median / min | ready under gamma | '
           'insole calibrate | updates | session iron (uT): stride residual, field change per stride | with it: T median / min, updates | '
           'pure ZUPT / proposed / with iron |')
     print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
     for r in rows:
         f, it = r['iron'], r['iron_terms']
-        print('| %s | %d | %.1f | %.1f | %.2f (%.1f %%, %.0f) | %.2f (%.0f) | %.2f (%.1f) | %.0f / %.1f | %.1f %% | %s | %d | '
+        ax = r['axes']
+        slope = '%.2f (%d)' % (ax['turn_slope'], ax['turns']) if ax.get('turns', 0) >= 2 else '-'
+        print('| %s | %d | %.1f | %.1f, %s | %.2f (%.1f %%, %.0f) | %.2f (%.0f) | %.2f (%.1f) | %.0f / %.1f | %.1f %% | %s | %d | '
               '%.1f: %.1f %%, %.1f %% | %.0f / %.1f, %d | %s |' % (
-                  r['recording'], r['valid'], r['mag_ut'], r['incl_deg'], r['dm_ut'], r['dm_pct'], r['dm_sig'], r['dI_deg'],
+                  r['recording'], r['valid'], r['mag_ut'], r['incl_deg'], slope, r['dm_ut'], r['dm_pct'], r['dm_sig'], r['dI_deg'],
                   r['dI_sig'], r['dpsi_deg'], r['dpsi_sig'], r['T_med'], r['T_min'], r['pass_pct'], r['calibration'],
                   r['updates'], f['iron_ut'], f['residual_pct'], f['field_change_pct'], it['T_med'], it['T_min'],
                   r['iron_updates'], r['score']))
