@@ -115,6 +115,8 @@ def figures(W, T, b, H):
 def load(path):
     from .importer import read_log
     _, c = read_log(path)
+    if len(c['t_us']) < 2:
+        raise ValueError('no INSOLE_IMU samples (not an imported recording?)')
     t = (c['t_us'] - c['t_us'][0]) * 1e-6
     return t, c['gyro'], c['mag_valid'].astype(bool), c['mag']
 
@@ -126,7 +128,10 @@ def calib_json(T, b, source):
 
 
 def read_calib(path):
-    j = json.load(open(path))
+    try:
+        j = json.load(open(path))
+    except json.JSONDecodeError as e:
+        raise ValueError('%s: not JSON: %s' % (path, e)) from None
     if j.get('kind') != 'spatial' or len(j.get('matrix', [])) != 9 or len(j.get('offset_ut', [])) != 3:
         raise ValueError('%s: not a spatial calibration (kind, offset_ut[3], matrix[9])' % path)
     return np.linalg.inv(np.array(j['matrix'], float).reshape(3, 3)), np.array(j['offset_ut'], float)
@@ -161,7 +166,7 @@ def main(argv=None):
             H = fit_fields(W, T, b)
         else:
             T, b, H = fit(W, a.hard_only)
-    except (ValueError, OSError, json.JSONDecodeError) as e:
+    except (ValueError, OSError) as e:
         print('mag-iron: error: %s' % e, file=sys.stderr)
         return 3
     f = figures(W, T, b, H)
