@@ -82,18 +82,38 @@ def course_change(x, y):
     return float(wrapd(seg_course(x, y, l) - seg_course(x, y, f))), L
 
 
-def imu_csv_with_bias(src, dst, bias_dps):
+def imu_csv_with_bias(src, dst, bias_dps, attitude=None):
     """A copy of the recording's IMU CSV with bias_dps added about the body z axis (= -sensor z,
-    the descriptor's axis map) from BIAS_FROM_S on."""
+    the descriptor's axis map) from BIAS_FROM_S on. attitude (a trajectory: t, roll, pitch, yaw):
+    every fresh magnetometer sample replaced by CLEAN_FIELD_UT seen at that attitude, a field with
+    no disturbance and no iron."""
     b = math.radians(bias_dps)
     with open(src) as fi, open(dst, 'w', newline='') as fo:
         r = csv.DictReader(fi)
         w = csv.DictWriter(fo, r.fieldnames)
         w.writeheader()
         for row in r:
-            if float(row['t_s']) >= BIAS_FROM_S:
+            t = float(row['t_s'])
+            if t >= BIAS_FROM_S:
                 row['gz_rps'] = repr(float(row['gz_rps']) - b)
+            if attitude is not None and row['mx_au'] != '':
+                m = clean_field_au(attitude, t)
+                row['mx_au'], row['my_au'], row['mz_au'] = (repr(float(v)) for v in m)
             w.writerow(row)
+
+
+CLEAN_FIELD_UT = np.array([54.5 * math.cos(math.radians(59.0)), 0.0, 54.5 * math.sin(math.radians(59.0))])  # NED
+
+
+def clean_field_au(traj, t):
+    """CLEAN_FIELD_UT in the sensor frame, in the set's unit, at the trajectory's attitude at t."""
+    r, p, y = (float(np.interp(t, traj['t'], traj[k])) for k in ('roll', 'pitch', 'yaw'))
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    C = np.array([[cp * cy, sr * sp * cy - cr * sy, cr * sp * cy + sr * sy],
+                  [cp * sy, sr * sp * sy + cr * cy, cr * sp * sy - sr * cy],
+                  [-sp, sr * cp, cr * cp]])  # body to NED, ZYX
+    body = C.T @ CLEAN_FIELD_UT
+    return np.array([body[0], -body[1], -body[2]]) / 54.5  # sensor = diag(1, -1, -1) body (the axis map)
 
 
 def import_rec(src, rec):
@@ -285,6 +305,14 @@ def outdoor(D, wd):
             recs[wk, bias] = os.path.join(wd, '%s_b%g.lcmlog' % (os.path.basename(wk), bias))
             import_rec(src, recs[wk, bias])
             os.remove(src)
+    # the same walks with the magnetometer replaced by a clean field at the bias-free pure-ZUPT attitude
+    for wk in STRAIGHT:
+        t0, _, _, _ = replay(recs[wk, 0.0], 'zupt')
+        src = os.path.join(wd, '%s_clean_imu.csv' % os.path.basename(wk))
+        imu_csv_with_bias(os.path.join(D, wk) + '_imu.csv', src, BIAS_DPS, attitude=t0)
+        recs[wk, 'clean'] = os.path.join(wd, '%s_clean.lcmlog' % os.path.basename(wk))
+        import_rec(src, recs[wk, 'clean'])
+        os.remove(src)
     # a detector noise model fitted on one gait (the bias-free recordings), judged on the other
     fits = {g: noise_fit([recs[wk, 0.0] for wk in STRAIGHT if gait(wk) == g], wd, g) for g in ('walks', 'runs')}
     rows, fails = [], []
@@ -305,6 +333,8 @@ def outdoor(D, wd):
         for k, fit in (('train', own), ('test', other)):
             t, _, r[k + '_up'], _ = replay(rec, 'fit_' + fit, 'proposed', None, fits[fit][0])
             r[k] = heading_error(t, g)
+        tc, _, r['clean_up'], _ = replay(recs[wk, 'clean'], 'proposed', 'proposed')
+        r['clean'] = heading_error(tc, g)
         # the stance magnetic heading's own course change, first to last 10 m of the track
         ok = dz['valid'] > 0.5
         f, l, _ = end_masks(dz['x'][ok], dz['y'][ok])
@@ -317,25 +347,30 @@ def outdoor(D, wd):
               'sigma_m %.1f uT' % (g, math.degrees(c['sigma_psi_rad']), math.degrees(c['sigma_incl_rad']), c['sigma_mag_ut']))
     print('| walk | GNSS path (m) | GNSS course change (deg) | pure ZUPT, no bias | pure ZUPT | proposed (updates) | '
           'GLRT noise fitted on the same gait: train (updates) | on the other gait: test (updates) | '
-          'aid on every stance (updates) | stance magnetic heading change vs GNSS (stances first/last) |')
-    print('|---|---|---|---|---|---|---|---|---|---|')
+          'aid on every stance (updates) | stance magnetic heading change vs GNSS (stances first/last) | '
+          'proposed in a clean synthetic field (updates) |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|')
     for r in rows:
-        print('| %s | %.1f | %+.1f | %+.1f | %+.1f | %+.1f (%d) | %+.1f (%d) | %+.1f (%d) | %+.1f (%d) | %+.1f (%s) |' % (
+        print('| %s | %.1f | %+.1f | %+.1f | %+.1f | %+.1f (%d) | %+.1f (%d) | %+.1f (%d) | %+.1f (%d) | %+.1f (%s) | %+.1f (%d) |' % (
             r['walk'], r['L'], r['gnss'], r['zupt_b0'], r['zupt'], r['prop'], r['prop_up'], r['train'], r['train_up'],
-            r['test'], r['test_up'], r['every'], r['every_up'], r['mag'], r['mag_n']))
+            r['test'], r['test_up'], r['every'], r['every_up'], r['mag'], r['mag_n'], r['clean'], r['clean_up']))
     print('(end heading error against the GNSS course, deg; +%.1f deg/s on the sensor z axis from t = %.0f s on in every column '
           'but the first)' % (BIAS_DPS, BIAS_FROM_S))
     for r in rows:
         if abs(r['prop']) > abs(r['zupt']) * (1 + TOL) + 1e-9:
             fails.append('%s: proposed %.2f deg worse than pure ZUPT %.2f deg by more than 5 %%' % (r['walk'], r['prop'], r['zupt']))
+        if abs(r['clean']) > abs(r['zupt']) * (1 + TOL) + 1e-9:
+            fails.append('%s: in a clean synthetic field the aid ends %.2f deg off, worse than pure ZUPT %.2f deg by more '
+                         'than 5 %%' % (r['walk'], r['clean'], r['zupt']))
     met = [r['walk'] for r in rows if abs(r['prop']) <= 3.0]
     print('within 3 deg of the GNSS course with +%.1f deg/s (proposed): %d of %d (%s)' % (
         BIAS_DPS, len(met), len(rows), ', '.join(met) or '-'))
     if fails:
         print('FAIL:\n  ' + '\n  '.join(fails))
         return 1
-    print('PASS: the proposed aid is never worse than pure ZUPT by more than 5 %% on the straight outdoor walks (%d updates)' %
-          sum(r['prop_up'] for r in rows))
+    print('PASS: the proposed aid is never worse than pure ZUPT by more than 5 %% on the straight outdoor walks (%d updates), '
+          'in their field and in a clean synthetic one (%d updates)' % (sum(r['prop_up'] for r in rows),
+                                                                        sum(r['clean_up'] for r in rows)))
     return 0
 
 
