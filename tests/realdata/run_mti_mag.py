@@ -17,7 +17,7 @@
            aid on every stance (no detector: what any detector threshold could at best give), and
            the stance magnetic heading's own course change against the GNSS's. Asserts what is met.
 
-Usage: run_mti_mag.py field|outdoor   (INSOLE_BIN, INSOLE_DATASETS, INSOLE_WORKDIR as the other
+Usage: run_mti_mag.py field|outdoor [--bias DEG_S] (default 0.1; INSOLE_BIN, INSOLE_DATASETS, INSOLE_WORKDIR as the other
 drivers; docs/results.md#mti-mag)."""
 import csv
 import json
@@ -379,8 +379,11 @@ def main():
     if mode not in ('field', 'outdoor'):
         print(__doc__)
         return 2
+    global BIAS_DPS
+    if '--bias' in sys.argv:
+        BIAS_DPS = float(sys.argv[sys.argv.index('--bias') + 1])
     D = datasets_dir('mti_g710_foot')
-    wd = workdir('mti_mag_' + mode)
+    wd = workdir('mti_mag_' + mode + ('' if BIAS_DPS == 0.1 else '_%g' % BIAS_DPS))
     return field(D, wd) if mode == 'field' else outdoor(D, wd)
 
 
