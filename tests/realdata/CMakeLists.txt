@@ -11,6 +11,8 @@ set(_lcmpy ${CMAKE_BINARY_DIR}/lcmtypes/python)
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/realdata)
 
 # name | driver | arguments | open (known not to meet its bound yet)
+# mti_mag_field takes about 45 s: it imports all 23 mti_g710_foot recordings (the claim is about
+# every recording with a magnetometer) and fits each one's iron on the others of its session.
 set(_realdata
   "pyshoe_vicon_armse|pyshoe_vicon|armse|0"
   "pyshoe_vicon_stance_agreement|pyshoe_vicon|stance|1"
