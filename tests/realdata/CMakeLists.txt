@@ -11,6 +11,8 @@ set(_lcmpy ${CMAKE_BINARY_DIR}/lcmtypes/python)
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/realdata)
 
 # name | driver | arguments | open (known not to meet its bound yet)
+# mti_mag_field takes about 45 s: it imports all 23 mti_g710_foot recordings (the claim is about
+# every recording with a magnetometer) and fits each one's iron on the others of its session.
 set(_realdata
   "pyshoe_vicon_armse|pyshoe_vicon|armse|0"
   "pyshoe_vicon_stance_agreement|pyshoe_vicon|stance|1"
@@ -24,6 +26,8 @@ set(_realdata
   "openshoe_gx2_loop_mag_within|openshoe_gx2_loop|--mag|0"
   "openshoe_gx2_loop_mag_better|openshoe_gx2_loop|--mag-better|1"
   "xio_ximu_mag_within|xio_ximu|--mag|0"
+  "mti_mag_field|mti_mag|field|0"
+  "mti_mag_outdoor|mti_mag|outdoor|0"
   "rates_pyshoe_vicon_100hz|rates|--rates 100|0"
   "rates_pyshoe_vicon_60hz|rates|--rates 60|0"
   "smooth_xio_ngimu|smooth|ngimu|1"
