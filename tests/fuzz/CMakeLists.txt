@@ -106,8 +106,9 @@ endif()
 foreach(t IN LISTS _fuzz_py_targets)
   set(_py ${_fuzz_dir}/py/fuzz_${t}.py)
   file(GLOB _inputs LIST_DIRECTORIES false ${_fuzz_dir}/regressions/${t}/* ${_fuzz_dir}/seeds/${t}/*)
+  # pyonly as well: it runs none of our compiled code, so the sanitizer stage leaves it out.
   add_test(NAME fuzz_regress_${t} COMMAND ${_fuzz_python} ${_py} ${_inputs})
-  set_tests_properties(fuzz_regress_${t} PROPERTIES LABELS "unit;fuzz-regression" TIMEOUT 120
+  set_tests_properties(fuzz_regress_${t} PROPERTIES LABELS "unit;fuzz-regression;pyonly" TIMEOUT 120
                        ENVIRONMENT "${INSOLE_PYTHONPATH}")
   if(INSOLE_FUZZ)
     add_test(NAME fuzz_smoke_${t}

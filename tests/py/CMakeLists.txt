@@ -111,7 +111,9 @@ set_tests_properties(py_test_cli_grammar PROPERTIES LABELS py TIMEOUT 300
 # tools/mag-compare end to end on one seed of `straight` (about 10 s; label py): exit 0 and the
 # aid-fired / precision columns filled although the trajectory CSVs are deleted once scored.
 add_test(NAME py_test_mag_compare COMMAND ${_pytest} ${_py}/test_mag_compare.py WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(py_test_mag_compare PROPERTIES LABELS py TIMEOUT 600
+# Label long as well: the four methods over a simulated walk through the whole CLI (46 s under
+# ASan, which the sanitizer stage leaves out like the other long runs of the same code).
+set_tests_properties(py_test_mag_compare PROPERTIES LABELS "py;long" TIMEOUT 600
   ENVIRONMENT "INSOLE_BIN=$<TARGET_FILE:insole>;INSOLE_PYTHON=${INSOLE_PYTHON};${INSOLE_PYTHONPATH}")
 
 # Identity: older senders' messages and a recording made by the previous code (docs/protocol.md#identity).
