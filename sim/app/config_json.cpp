@@ -31,7 +31,7 @@ static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::S
                                             sizeof(nav::MagConfig) + sizeof(nav::HeightConfig),
               "NavConfig changed: update visit()");
 static_assert(sizeof(nav::HeightConfig) == 8 /* aid, padded */ + 5 * sizeof(double) + sizeof(nav::FloorHeights) +
-                                               2 * sizeof(std::uint32_t) + 2 * sizeof(double) +
+                                               2 * sizeof(std::uint32_t) + 3 * sizeof(double) +
                                                8 /* lift_detect, padded */ + 6 * sizeof(double),
               "HeightConfig changed: update visit()");
 
@@ -98,6 +98,7 @@ template <typename V> void visit(nav::HeightConfig& h, V& v) {
     v.field("floor_min_steps", h.floor_min_steps);
     v.field("storey_m", h.storey_m);
     v.field("floor_snap_m", h.floor_snap_m);
+    v.field("floor_snap_sigmas", h.floor_snap_sigmas);
     v.field("lift_detect", h.lift_detect);
     v.field("lift_min_stance_s", h.lift_min_stance_s);
     v.field("lift_accel_m_s2", h.lift_accel_m_s2);

@@ -106,6 +106,40 @@ TEST(HeightAid, LevelStepsHoldTheHeightARampIsNotPulledDown) {
     EXPECT_NEAR(v.x.p.z(), 1.6, 1e-9);
 }
 
+// The building's first landing (docs/notes/height-aid.md): a 2 m loading dock walked before,
+// then a landing half-way up a 3.2 m storey, 0.4 m below the dock. The landing is its own level;
+// the dock's height was within floor_snap_m (0.5 m) and used to be taken for it (+0.33 m).
+// A level run broken by one misclassified step still comes back to its level.
+TEST(HeightAid, ALandingNearAKnownLevelIsNotThatLevel) {
+    Walk w{NavConfig{}};
+    for (int i = 0; i < 10; ++i) EXPECT_EQ(w.step(0.0, 1.3, 0.0), StepKind::Level);
+    for (int i = 0; i < 24; ++i) EXPECT_EQ(w.step(2.0 / 24, 1.0, 0.0), StepKind::RampUp);
+    for (int i = 0; i < 10; ++i) EXPECT_EQ(w.step(0.0, 1.3, 0.0), StepKind::Level);  // the dock
+    // A dock step taken for a ramp (6 cm on 1.3 m), then level steps 5 cm lower: the same level.
+    EXPECT_EQ(w.step(-0.06, 1.3, 0.0), StepKind::RampDown);
+    EXPECT_EQ(w.step(0.0, 1.3, 0.01), StepKind::Level);
+    EXPECT_NEAR(-w.x.p.z(), 2.0, 0.02) << "a level run broken by one step snaps back to its level";
+    for (int i = 0; i < 24; ++i) EXPECT_EQ(w.step(-2.0 / 24, 1.0, 0.0), StepKind::RampDown);
+    for (int i = 0; i < 10; ++i) EXPECT_EQ(w.step(0.0, 1.3, 0.0), StepKind::Level);
+    EXPECT_NEAR(w.x.p.z(), 0.0, 0.02);
+    // Five stair strides of 0.32 m, then the landing's three level steps.
+    for (int i = 0; i < 5; ++i) EXPECT_EQ(w.step(0.32, 0.6, 0.0), StepKind::StairUp);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(w.step(0.0, 0.6, 0.0), StepKind::Level);
+    EXPECT_NEAR(-w.x.p.z(), 1.6, 0.02) << "the landing must not be taken for the dock 0.4 m above it";
+    // With the std gate wide open the old behaviour comes back (the test can fail).
+    NavConfig open;
+    open.height.floor_snap_sigmas = 1e3;
+    Walk v{open};
+    for (int i = 0; i < 10; ++i) v.step(0.0, 1.3, 0.0);
+    for (int i = 0; i < 24; ++i) v.step(2.0 / 24, 1.0, 0.0);
+    for (int i = 0; i < 10; ++i) v.step(0.0, 1.3, 0.0);
+    for (int i = 0; i < 24; ++i) v.step(-2.0 / 24, 1.0, 0.0);
+    for (int i = 0; i < 10; ++i) v.step(0.0, 1.3, 0.0);
+    for (int i = 0; i < 5; ++i) v.step(0.32, 0.6, 0.0);
+    for (int i = 0; i < 3; ++i) v.step(0.0, 0.6, 0.0);
+    EXPECT_GT(-v.x.p.z(), 1.8);
+}
+
 TEST(HeightAid, FloorFromSiteHeightsAndFromTheLevelsWalked) {
     NavConfig site;
     site.height.floor_heights_m.count = 4;

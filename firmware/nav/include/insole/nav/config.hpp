@@ -158,13 +158,15 @@ struct HeightConfig {
     double stair_min_slope = 0.25;
     // Floors: storey heights (site.json: "height": {"floor_heights_m": [0, 3.5, 7]}) or, without
     // them, a nominal storey height and the level heights seen so far. A level seen on at least
-    // floor_min_steps level steps is a floor level; a new level run within floor_snap_m of one
-    // takes its height (0: never).
+    // floor_min_steps level steps is a floor level; a new level run within floor_snap_m of one,
+    // and within floor_snap_sigmas std of it (the filter's height variance now and when the
+    // level was found, and level_sigma_m for each), takes its height (floor_snap_m 0: never).
     FloorHeights floor_heights_m{};
     std::uint32_t start_floor = 0;   // the floor the walk starts on (index into floor_heights_m)
     std::uint32_t floor_min_steps = 6;
     double storey_m = 3.0;
     double floor_snap_m = 0.5;
+    double floor_snap_sigmas = 3.0;
     // Lift: the stance-mean vertical specific force (EMA, lift_tau_s) beyond lift_accel_m_s2
     // starts a ride: the ZUPT's vertical axis is off and the height integrates the accelerometer
     // until the force and the vertical speed have been below half that and lift_stop_m_s for

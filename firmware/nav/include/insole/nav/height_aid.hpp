@@ -78,6 +78,7 @@ public:
         have_ref_ = false;
         start_z_ = z0;
         add_level(z0, S(0));  // the start stance is on a level by definition
+        break_run_ = S(0);
         cur_level_ = 0;
         floor_ = static_cast<std::int16_t>(c_.start_floor);
         floor_conf_ = S(1);
@@ -149,9 +150,11 @@ public:
         }
         const StepKind k = classify_step(double(dz), double(run), c_);
         last_kind_ = k;
+        break_run_ += run;
         if (k == StepKind::Level) {
             ++h.height_level_steps;
             if (!have_ref_) begin_level(x.p.z(), ekf);
+            break_run_ = S(0);
             level_update(ekf, x, h);
             if (cur_level_ >= 0) note_level_step(cur_level_, x.p.z());
         } else {
@@ -201,18 +204,28 @@ private:
     }
 
     // The first level step of a level run: its reference is a known level within
-    // floor_snap_m, else this stance's own height (a new level).
+    // floor_snap_m and within what the height can have drifted since the last level step:
+    // floor_snap_sigmas std (the filter's height variance, the level's own at the time it was
+    // found, and the level std of each) plus what level steps may drift over the run since then
+    // (level_slope_max per metre: the filter's variance alone is centimetres on real walks whose
+    // level steps move by several). Else this stance's own height (a new level). Without the
+    // gate a half-storey landing 0.4 m below a loading dock walked before was taken for the dock
+    // (docs/notes/height-aid.md).
     template <CovariancePredict Pol> void begin_level(S z, const ErrorStateEkf<S, Pol>& ekf) {
-        (void)ekf;
         have_ref_ = true;
         ref_z_ = z;
         ref_var_ = S(0);
         cur_level_ = -1;
+        const S var = ekf.P()(State::pos.idx + 2, State::pos.idx + 2);
+        const S k2 = S(c_.floor_snap_sigmas * c_.floor_snap_sigmas);
+        const S lv = S(c_.level_sigma_m * c_.level_sigma_m);
+        const S drift = S(c_.level_slope_max) * break_run_;
         int best = -1;
         S best_d = S(c_.floor_snap_m);
         for (int i = 0; i < n_levels_; ++i) {
             const S d = levels_[i].z > z ? levels_[i].z - z : z - levels_[i].z;
-            if (levels_[i].steps >= c_.floor_min_steps && d <= best_d) {
+            const bool close = d * d <= k2 * (var + levels_[i].var + S(2) * lv) + drift * drift;
+            if (levels_[i].steps >= c_.floor_min_steps && d <= best_d && close) {
                 best = i;
                 best_d = d;
             }
@@ -222,7 +235,7 @@ private:
             cur_level_ = best;
             rode_unmatched_ = false;
         } else {
-            cur_level_ = add_level(z, S(0));
+            cur_level_ = add_level(z, var);
         }
     }
 
@@ -235,17 +248,17 @@ private:
         }
     }
 
-    int add_level(S z, S steps) {
-        (void)steps;
+    // A new level at height z (NED), known to the filter's height variance var there.
+    int add_level(S z, S var) {
         if (n_levels_ >= kMaxLevels) {
             // Full: reuse the level seen on the fewest steps (never the start level).
             int worst = 1;
             for (int i = 2; i < n_levels_; ++i)
                 if (levels_[i].steps < levels_[worst].steps) worst = i;
-            levels_[worst] = Level{z, 0u};
+            levels_[worst] = Level{z, 0u, var};
             return worst;
         }
-        levels_[n_levels_] = Level{z, 0u};
+        levels_[n_levels_] = Level{z, 0u, var};
         return n_levels_++;
     }
 
@@ -326,6 +339,7 @@ private:
     struct Level {
         S z;                  // NED height of the level's reference stance
         std::uint32_t steps;  // level steps seen on it
+        S var;                // the filter's height variance at that stance, m^2
     };
 
     HeightConfig c_{};
@@ -333,6 +347,7 @@ private:
     int n_levels_ = 0, cur_level_ = -1;
     bool have_ref_ = false;
     S ref_z_ = S(0), ref_var_ = S(0), start_z_ = S(0);
+    S break_run_ = S(0);  // horizontal run of the steps since the last level step, m
     std::int16_t floor_ = 0;
     S floor_conf_ = S(1);
     StepKind last_kind_ = StepKind::Unknown;
