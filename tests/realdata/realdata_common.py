@@ -154,76 +154,88 @@ def mag_axis_check(det_csv):
     # How quasi-static the field was, against the detector's own noise figures (field_stats.py).
     sm, si = detector_sigmas()
     out.update(field_stats.field_stats(a, 0.0, sm, si))
+    T = a['glrt'][ok & (a['glrt'] > 0)]  # the proposed GLRT's statistic where its window was full
+    out['glrt_min'] = float(np.min(T)) if len(T) else float('nan')
     return out
 
 
 @functools.lru_cache(maxsize=None)
-def detector_sigmas():
-    """(sigma_m uT, sigma_I rad) of the proposed GLRT the replays run with: `insole config --dump`,
-    with INSOLE_CONFIG or INSOLE_MAG_CONFIG overlaid as the replays do."""
+def detector_mag():
+    """The "mag" block of `insole config --dump` the heading-aid replays run with (INSOLE_CONFIG or
+    INSOLE_MAG_CONFIG overlaid as the replays do)."""
     b = insole_bin()
     cmd = [b, 'config', '--dump'] + config_args(aid=True)
-    mag = json.loads(run(cmd).stdout)['mag']
+    return json.loads(run(cmd).stdout)['mag']
+
+
+def detector_sigmas():
+    """(sigma_m uT, sigma_I rad) of the proposed GLRT the replays run with."""
+    mag = detector_mag()
     return mag['sigma_mag_ut'], mag['sigma_incl_rad']
 
 
 def mag_compare(rec, wd, zupt_traj, metric, methods=('proposed', 'qsf', 'iqsf')):
     """Each heading aid against pure ZUPT on one recording, with a calibration made by
-    `insole calibrate` from the recording's own stances. Without a calibration (refused) every aid
-    falls back to pure ZUPT. metric(traj) -> figure, lower is better. Returns a row dict."""
+    `insole calibrate` from the recording's own stances. Where the calibration is refused, the aid
+    is replayed uncalibrated, which is what a user who replays `--method proposed` then gets.
+    metric(traj) -> figure, lower is better. Returns a row dict."""
     calib, why = calibrate(rec, wd)
     base = metric(zupt_traj)
     row = {'zupt': base, 'calibration': 'ok' if calib else 'refused', 'calib_note': why}
     for m in methods:
-        if calib:
-            traj, det, aid = replay_method(rec, wd, m, calib)
-            row[m] = metric(traj)
-            row[m + '_aid'] = aid
-            if m == 'proposed':
-                row['axes'] = mag_axis_check(det)
-                u = re.search(r'(\d+) updates', aid)
-                row['updates'] = int(u.group(1)) if u else 0
-        else:
-            row[m] = base  # the fallback: no calibration, no heading aid
-            row['updates'] = 0
-    if not calib:
-        _, det, _ = replay_method(rec, wd, 'zupt', None, tag='uncal')
-        row['axes'] = mag_axis_check(det)
+        traj, det, aid = replay_method(rec, wd, m, calib, tag=None if calib else m + '.uncal')
+        row[m] = metric(traj)
+        row[m + '_aid'] = aid
+        if not aid:
+            raise RuntimeError('%s: insole replay --method %s printed no heading-aid summary' % (rec, m))
+        if m == 'proposed':
+            row['axes'] = mag_axis_check(det)
+            row['updates'] = aid_count(aid, 'updates')
+            row['detections'] = aid_count(aid, 'detections')
     row['ratio'] = row['proposed'] / base if base > 0 else 1.0
     return row
 
 
-def skip_if_aid_idle(rows):
-    """A within/better verdict says nothing when the proposed aid applied no heading update on any
-    trial (calibration refused, or no stance passed the detector): proposed is then pure ZUPT.
-    Exits 77, which ctest reports as skipped, with the reason."""
+def aid_count(aid, what):
+    """A count from the replay's heading-aid summary line ('... N detections, N updates ...')."""
+    u = re.search(r'(\d+) %s' % what, aid)
+    if not u:
+        raise RuntimeError('no "%s" count in the heading-aid summary: %s' % (what, aid))
+    return int(u.group(1))
+
+
+def report_if_aid_idle(rows):
+    """Says so when the proposed aid, replayed, applied no heading update on any trial (its
+    detector refused every stance): the bound then holds because the aid stayed off, which is
+    what it must do in these fields; a detector that fired here would be judged by the bound."""
     if sum(r.get('updates', 0) for r in rows) == 0:
         cal = ', '.join(sorted({r['calibration'] for r in rows}))
-        print('SKIP: the proposed aid applied 0 heading updates on %d trial(s) (calibration: %s); proposed '
-              'equals pure ZUPT, so the comparison cannot fail' % (len(rows), cal))
-        sys.exit(77)
+        print('note: the proposed aid, replayed on %d trial(s) (calibration: %s), applied 0 heading updates; '
+              'it equals pure ZUPT because its detector refused every stance' % (len(rows), cal))
 
 
 def mag_table(rows, label):
     """Prints the zupt / proposed / qsf / iqsf table; returns (all within 5 %, mean better or equal)."""
-    cols = ['trial', 'calibration', 'zupt', 'proposed', 'qsf', 'iqsf', 'ratio', 'updates', 'incl_deg', 'turn_slope',
+    cols = ['trial', 'calibration', 'zupt', 'proposed', 'qsf', 'iqsf', 'ratio', 'detections', 'updates', 'glrt_min', 'incl_deg', 'turn_slope',
             'dm_ut', 'dI_deg', 'qs_pairs_pct', 'scatter_deg']
     out = []
     for r in rows:
         ax = r.get('axes', {})
-        out.append({'trial': r['trial'], 'calibration': r['calibration'] + ('' if r['calibration'] == 'ok' else ' -> zupt'),
+        out.append({'trial': r['trial'], 'calibration': r['calibration'] + ('' if r['calibration'] == 'ok' else ' -> uncalibrated'),
                     'zupt': '%.3f' % r['zupt'], 'proposed': '%.3f' % r['proposed'],
                     'qsf': '%.3f' % r['qsf'] if 'qsf' in r else '-', 'iqsf': '%.3f' % r['iqsf'] if 'iqsf' in r else '-',
                     'ratio': '%.3f' % r['ratio'],
-                    'updates': r.get('updates', 0), 'incl_deg': '%.1f' % ax.get('incl_deg', float('nan')),
+                    'detections': r.get('detections', 0), 'updates': r.get('updates', 0),
+                    'glrt_min': '%.1f' % ax.get('glrt_min', float('nan')), 'incl_deg': '%.1f' % ax.get('incl_deg', float('nan')),
                     'turn_slope': '%.2f' % ax.get('turn_slope', float('nan')),
                     'dm_ut': '%.2f' % ax.get('dm_ut', float('nan')), 'dI_deg': '%.2f' % ax.get('dI_deg', float('nan')),
                     'qs_pairs_pct': '%.1f' % ax.get('qs_pairs_pct', float('nan')),
                     'scatter_deg': '%.1f' % ax.get('scatter_deg', float('nan'))})
     print('\nmagnetic heading aid (%s; lower is better; ratio = proposed / zupt; calibration: insole calibrate '
-          '--method ellipse on the recording itself):' % label)
+          '--method ellipse on the recording itself; where refused, the aids replay uncalibrated):' % label)
     table(out, cols)
     sm, si = detector_sigmas()
+    print('  glrt_min: the smallest GLRT statistic of the proposed replay (gamma %g)' % detector_mag()['gamma'])
     print('  dm_ut, dI_deg: median step-to-step |d|m|| and |dI|; qs_pairs_pct: stance pairs with both under twice '
           'the GLRT sigmas (%.2f uT, %.2f deg); scatter_deg: stance magnetic heading vs INS heading after a '
           'hindsight hard-iron circle fit, robust std (tools/py/insole_tools/field_stats.py)' % (sm, math.degrees(si)))

@@ -5,7 +5,7 @@ import/replay errors or NaN). Also fails unless the replay's "start was not stil
 starts of trials 31 and 36.
 
 --mag: also the magnetic heading aids against pure ZUPT on every trial with GCPs (calibrated from
-the trial's own stances); fails when the proposed method is worse than pure ZUPT by more than 5 %
+the trial's own stances, replayed uncalibrated where the calibration is refused); fails when the proposed method is worse than pure ZUPT by more than 5 %
 on any trial. --mag-better: also fails unless it is better on average. --mag-all: qsf and iqsf
 too (not in the ctest, to keep it short)."""
 import glob
@@ -13,7 +13,7 @@ import json
 import os
 import sys
 import realdata_common
-from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table, skip_if_aid_idle
+from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table, report_if_aid_idle
 
 mag = bool({'--mag', '--mag-better', '--mag-all'} & set(sys.argv[1:]))
 need_better = '--mag-better' in sys.argv[1:]
@@ -63,6 +63,5 @@ if mag and mag_rows:
     better = mean_p < mean_z
     print('proposed better than zupt on average: %s%s' % ('PASS' if better else 'FAIL', '' if need_better else ' (not asserted without --mag-better)'))
     failed = failed or not within or (need_better and not better)
-    if not failed:
-        skip_if_aid_idle(mag_rows)
+    report_if_aid_idle(mag_rows)
 sys.exit(1 if failed else 0)

@@ -2,11 +2,11 @@
 """OpenShoe GX2 loop: start-to-end horizontal distance <= 0.3 % of distance walked.
 
 --mag: instead, the magnetic heading aids against pure ZUPT on the loop closure (calibrated from
-the recording's own stances); fails when the proposed method is worse than pure ZUPT by more than
+the recording's own stances, replayed uncalibrated where the calibration is refused); fails when the proposed method is worse than pure ZUPT by more than
 5 %. --mag-better: also fails unless it is better."""
 import os
 import sys
-from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table, skip_if_aid_idle
+from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table, report_if_aid_idle
 
 d = datasets_dir('openshoe_gx2_loop')
 rec, traj, _ = import_and_replay('openshoe_gx2_loop', os.path.join(d, 'data_inert.txt'), workdir('openshoe_gx2_loop'))
@@ -22,8 +22,7 @@ if '--mag' in sys.argv[1:] or '--mag-better' in sys.argv[1:]:
     within, mean_p, mean_z = mag_table([m], 'openshoe_gx2_loop, horizontal start-to-end in m')
     better = mean_p < mean_z
     print('proposed better than zupt: %s%s' % ('PASS' if better else 'FAIL', '' if need_better else ' (not asserted without --mag-better)'))
-    if within and (better or not need_better):
-        skip_if_aid_idle([m])
+    report_if_aid_idle([m])
     sys.exit(0 if within and (better or not need_better) else 1)
 ok = r['end_error_percent'] <= 0.3
 print('start-to-end %.3f%% of distance walked <= 0.3%%: %s' % (r['end_error_percent'], 'PASS' if ok else 'FAIL'))

@@ -2,11 +2,11 @@
 """x-IMU: imports and replays without error/NaN; prints straight-line heading stability and climb.
 
 --mag: also the magnetic heading aids against pure ZUPT (calibrated from the recording's own
-stances, or refused); fails when the proposed method makes the straight line's stride-heading
+stances, replayed uncalibrated where the calibration is refused); fails when the proposed method makes the straight line's stride-heading
 std worse than pure ZUPT's by more than 5 % (large uncalibrated hard iron, disturbed field)."""
 import os
 import sys
-from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table, skip_if_aid_idle
+from realdata_common import datasets_dir, workdir, import_and_replay, score, table, mag_compare, mag_table, report_if_aid_idle
 
 mag = '--mag' in sys.argv[1:]
 mag_rows = []
@@ -32,7 +32,6 @@ for name in ('straightLine_CalInertialAndMag', 'stairsAndCorridor_CalInertialAnd
 table(rows, ['trial', 'strides', 'heading_std_deg', 'heading_span_deg', 'lateral_dev_m', 'chord_m', 'climb_m'])
 if mag:
     within, _, _ = mag_table(mag_rows, 'xio_ximu straight line')
-    if within:
-        skip_if_aid_idle(mag_rows)
+    report_if_aid_idle(mag_rows)
     sys.exit(0 if within else 1)
 sys.exit(0)
