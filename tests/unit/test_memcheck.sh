@@ -13,9 +13,17 @@ if ! command -v valgrind >/dev/null; then
   echo "SKIP: valgrind not installed (apt-get install valgrind; tools/bootstrap does)"
   exit 77
 fi
+src="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)/sim/scenarios/straight.json"
 mkdir -p "$work"
 cd "$work"
-"$bin" sim straight -o walk.lcm --truth walk_truth.csv 2>/dev/null
+# The straight scenario cut to 36 m (30 strides, about 35 s): valgrind runs the navigator some
+# 50 times slower, and the 100 m walk made this the longest test of the host stage.
+# (the path, its landmarks at 50 and 100 m and the expected distance, all halved or more)
+sed -e 's/"length_m": 100.0/"length_m": 36.0/' -e 's/"at_m": 50.0/"at_m": 18.0/' -e 's/"at_m": 100.0/"at_m": 36.0/' \
+    -e 's/"distance_m": 100.0/"distance_m": 36.0/' "$src" > straight36.json
+[ "$(grep -c -e '"length_m": 36.0' -e '"at_m": 18.0' -e '"at_m": 36.0' -e '"distance_m": 36.0' straight36.json)" -eq 4 ] ||
+  { echo "FAIL: could not shorten $src (its length or landmarks changed?)"; exit 1; }
+"$bin" sim straight36.json -o walk.lcm --truth walk_truth.csv
 "$bin" sim calibration_loop -o cal.lcm --truth cal_truth.csv 2>/dev/null
 echo '{"mag": {"gradient_term": true, "initial_heading_from_mag": true, "declination_rad": 0.05235987755982989}}' > grad.json
 vg=(valgrind -q --error-exitcode=99 --track-origins=yes)
