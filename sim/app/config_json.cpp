@@ -20,7 +20,7 @@ using nlohmann::json;
 // The one list of fields, walked by both the writer and the reader. Tripwire: a field added to
 // or removed from the structs changes their size; then update the lists below and the counts.
 static_assert(sizeof(nav::SensorNoise) == 4 * sizeof(double), "SensorNoise changed: update visit()");
-static_assert(sizeof(nav::ShoeConfig) == 11 * sizeof(double) + sizeof(double) /* bool, padded */,
+static_assert(sizeof(nav::ShoeConfig) == 12 * sizeof(double) + sizeof(double) /* bool, padded */,
               "ShoeConfig changed: update visit()");
 static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two bools, padded */ + 19 * sizeof(double) +
                                             sizeof(double) /* gradient_term, padded */ +
@@ -55,6 +55,7 @@ template <typename V> void visit(nav::ShoeConfig& s, V& v) {
     v.field("swing_decay_s", s.swing_decay_s);
     v.field("floor_factor", s.floor_factor);
     v.field("valley_ratio", s.valley_ratio);
+    v.field("min_stance_s", s.min_stance_s);
 }
 
 template <typename V> void visit(nav::MagConfig& m, V& v) {

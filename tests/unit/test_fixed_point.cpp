@@ -165,6 +165,51 @@ TEST(FixedPoint, ShoeStrideFloorFindsARollingStanceAndAgreesWithFloat) {
     }
 }
 
+// Minimum stance duration (ShoeConfig::min_stance_s): a still run is a stance only from its
+// ceil(min_stance_s x rate)-th sample on, so a blip mid-swing (a 50 ms pause in the swing of a
+// synthetic gait, still for fewer samples than the minimum) is swing, a long stance starts that
+// many samples late and ends on the same sample; the same in seconds at 100 and 400 Hz.
+TEST(FixedPoint, ShoeMinStanceDurationDropsShortStillRuns) {
+    EXPECT_EQ(nav::ShoeDetector<double>::min_stance_samples(0.0, 400.0), 0);
+    EXPECT_EQ(nav::ShoeDetector<double>::min_stance_samples(0.02, 100.0), 2);
+    EXPECT_EQ(nav::ShoeDetector<double>::min_stance_samples(0.04, 100.0), 4);
+    EXPECT_EQ(nav::ShoeDetector<double>::min_stance_samples(0.04, 400.0), 16);
+    EXPECT_EQ(nav::ShoeDetector<double>::min_stance_samples(0.001, 100.0), 1);
+    for (const double hz : {100.0, 400.0}) {
+        nav::ShoeConfig off, on;
+        on.min_stance_s = 0.04;
+        const int n = nav::ShoeDetector<double>::min_stance_samples(on.min_stance_s, hz);
+        nav::ShoeDetector<double> raw, gated;
+        raw.configure(off, hz, 9.80665);
+        gated.configure(on, hz, 9.80665);
+        EXPECT_EQ(gated.min_stance_run(), n);
+        std::mt19937 rng(11);
+        std::normal_distribution<double> g(0.0, 1.0);
+        int run = 0, short_runs = 0, long_runs = 0, mismatches = 0, gated_stance = 0;
+        for (int k = 0; k < static_cast<int>(hz) * 30; ++k) {
+            const double ph = std::fmod(k / hz, 1.0);
+            const bool still = ph < 0.4 || (ph >= 0.66 && ph < 0.71);  // stance, and a 50 ms pause
+            const double amp = still ? 0.0 : std::sin(kPi * (ph - 0.4) / 0.6);
+            nav::Vec3<double> f(0.02 * g(rng) + 8.0 * amp, 0.02 * g(rng), -9.80665 + 0.02 * g(rng) + 5.0 * amp);
+            nav::Vec3<double> w(0.002 * g(rng), 0.002 * g(rng) + 6.0 * amp, 0.002 * g(rng));
+            const bool r = raw.update(f, w, 1.0 / hz), s = gated.update(f, w, 1.0 / hz);
+            if (r) {
+                ++run;
+            } else {
+                if (run > 0 && run < n) ++short_runs;
+                if (run >= n) ++long_runs;
+                run = 0;
+            }
+            mismatches += s != (r && run >= n) ? 1 : 0;
+            gated_stance += s ? 1 : 0;
+        }
+        EXPECT_GT(short_runs, 10) << hz << " Hz: the pause must give still runs shorter than the minimum";
+        EXPECT_GT(long_runs, 20) << hz << " Hz";
+        EXPECT_GT(gated_stance, static_cast<int>(hz) * 30 / 5) << hz << " Hz";
+        EXPECT_EQ(mismatches, 0) << hz << " Hz";
+    }
+}
+
 TEST(FixedPoint, ShoeSaturatesOnExtremeInput) {
     nav::ShoeConfig cfg;
     cfg.adaptive = false;

@@ -42,6 +42,11 @@ struct ShoeConfig {
     // assumes, is then found from the second stride on. floor_factor = 0 switches it off.
     double floor_factor = 0.0;  // off by default: chosen so by tools/stance-cv fit (docs/results.md#stance-gaits)
     double valley_ratio = 30.0;
+    // Minimum stance duration: a run of "still" decisions is used as a stance (ZUPT, ZARU, step
+    // events, alignment) only from its sample that makes it at least min_stance_s long (the
+    // ceiling of min_stance_s x rate samples); a shorter run is swing. Causal: the start of every
+    // stance is delayed by that much, its end is not moved. 0 = every still decision is a stance.
+    double min_stance_s = 0.0;  // off by default: chosen so by tools/stance-cv fit (docs/results.md#stance-gaits)
 };
 
 // The SHOE window in samples at `rate_hz`: the odd number nearest window_s * rate_hz (a tie, an

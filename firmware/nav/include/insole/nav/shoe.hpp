@@ -37,6 +37,7 @@ public:
         gamma_max_ = S(cfg.gamma_max);
         floor_factor_ = S(cfg.floor_factor);
         inv_valley_ratio_ = cfg.valley_ratio > 0 ? S(1.0 / cfg.valley_ratio) : S(0);
+        min_run_ = min_stance_samples(cfg.min_stance_s, rate_hz);
         reset();
     }
 
@@ -51,6 +52,14 @@ public:
         valley_missed_ = false;
         valley_min_ = S(0);
         floor_ = S(0);
+        run_ = 0;
+    }
+
+    // The samples a still run needs before it is a stance: ceil(min_stance_s x rate), 0 when off.
+    static int min_stance_samples(double min_stance_s, double rate_hz) {
+        if (!(min_stance_s > 0.0) || !(rate_hz > 0.0)) return 0;
+        const double n = std::ceil(min_stance_s * rate_hz - 1e-6);  // 0.02 s x 100 Hz is 2, not 3
+        return n < 1.0 ? 1 : (n > 1.0e6 ? 1000000 : static_cast<int>(n));
     }
 
     // Push one sample; returns the stance decision for the window ending at it.
@@ -73,7 +82,13 @@ public:
         stat_ = (sa * inv_var_a_ + sw * inv_var_w_) / S(window_);
         newest_ = (f - up).squaredNorm() * inv_var_a_ + w2_[(head_ + window_ - 1) % window_] * inv_var_w_;
         adapt(dt);
-        return stat_ < threshold_;
+        // Minimum stance duration: the length of the current still run, saturating at min_run_.
+        if (!(stat_ < threshold_)) {
+            run_ = 0;
+            return false;
+        }
+        if (run_ < min_run_) ++run_;
+        return run_ >= min_run_;
     }
 
     S statistic() const { return stat_; }
@@ -85,6 +100,7 @@ public:
     S swing_level() const { return swing_level_; }
     S stride_floor() const { return floor_; }
     int window() const { return window_; }
+    int min_stance_run() const { return min_run_; }  // samples (0: off)
 
 private:
     // The swing level is a peak-hold of T with exponential decay (time constant swing_decay_s);
@@ -145,6 +161,8 @@ private:
     bool in_valley_ = false, valley_missed_ = false;
     S valley_min_ = S(0);  // minimum of T in the current valley
     S floor_ = S(0);       // minimum of T in the last completed valley (0: none yet)
+    int min_run_ = 0;  // ShoeConfig::min_stance_s in samples
+    int run_ = 0;      // still decisions in a row, up to min_run_
     S stat_ = S(0);
     S newest_ = S(0);
     S swing_level_ = S(1);
