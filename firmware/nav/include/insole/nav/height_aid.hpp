@@ -239,7 +239,11 @@ private:
         }
     }
 
-    template <CovariancePredict Pol> void level_update(ErrorStateEkf<S, Pol>& ekf, NominalState<S>& x, HealthCounters& h) {
+    // Inlined into its one caller (on_step): left to GCC's heuristics, the heel image's size moved
+    // by 2.6 KB with unrelated changes elsewhere (a separate 2 620 B function or none), and the
+    // image has under 3 KB of its flash target to spare (docs/results.md#m4).
+    template <CovariancePredict Pol>
+    [[gnu::always_inline]] inline void level_update(ErrorStateEkf<S, Pol>& ekf, NominalState<S>& x, HealthCounters& h) {
         const S r = S(c_.level_sigma_m * c_.level_sigma_m) + ref_var_;
         VecN<S> dx;
         if (ekf.update_scalar(height_row<S>(), ref_z_ - x.p.z(), r, dx) == UpdateStatus::Applied) {
