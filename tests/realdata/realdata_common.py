@@ -100,8 +100,10 @@ def table(rows, cols):
 MAG_TOLERANCE = 0.05  # the proposed method may be worse than pure ZUPT by at most 5 % on any trial
 
 
-def replay_method(rec, wd, method, calib=None, tag=None):
-    """Replay rec with a heading aid; returns (traj, detector_csv, summary line of the aid)."""
+def replay_method(rec, wd, method, calib=None, tag=None, config=None):
+    """Replay rec with a heading aid; returns (traj, detector_csv, summary line of the aid).
+    config: a --config file of the runner's own (then INSOLE_CONFIG / INSOLE_MAG_CONFIG must be
+    unset: insole replay takes one --config)."""
     stem = os.path.splitext(os.path.basename(rec))[0] + '.' + (tag or method)
     traj = os.path.join(wd, stem + '.traj.csv')
     det = os.path.join(wd, stem + '.det.csv')
@@ -109,7 +111,11 @@ def replay_method(rec, wd, method, calib=None, tag=None):
     cmd = [b, 'replay', rec, '-o', traj, '--method', method, '--detector-csv', det]
     if calib:
         cmd += ['--calib', calib]
-    cmd += config_args(aid=True)
+    env_cfg = config_args(aid=True)
+    if config and env_cfg:
+        print('realdata: this replay has its own --config %s; unset INSOLE_CONFIG / INSOLE_MAG_CONFIG' % config)
+        sys.exit(2)
+    cmd += ['--config', config] if config else env_cfg
     p = run(cmd)
     csvio.read_trajectory(traj)
     aid = [ln for ln in p.stderr.splitlines() if 'heading aid' in ln]

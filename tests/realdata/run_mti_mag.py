@@ -28,7 +28,8 @@ import sys
 
 import numpy as np
 
-from realdata_common import REPO, datasets_dir, workdir, insole_bin, run, calibrate, csvio, mag_axis_check
+from realdata_common import (REPO, datasets_dir, workdir, insole_bin, run, calibrate, csvio, mag_axis_check,
+                             replay_method, aid_count, detector_mag)
 from insole_tools import mag_iron
 
 W10 = 10.0  # metres at each end of a straight walk over which its course is taken
@@ -121,20 +122,10 @@ def import_rec(src, rec):
 
 
 def replay(rec, tag, method='zupt', calib=None, config=None):
-    base = os.path.splitext(rec)[0] + '.' + tag
-    traj, det = base + '.traj.csv', base + '.det.csv'
-    cmd = [insole_bin(), 'replay', rec, '-o', traj, '--method', method, '--detector-csv', det]
-    if calib:
-        cmd += ['--calib', calib]
-    if config:
-        cmd += ['--config', config]
-    p = run(cmd)
-    u = re.search(r'(\d+) updates', p.stderr)
-    return csvio.read_trajectory(traj), csvio.read_detector(det), int(u.group(1)) if u else 0, det
-
-
-def detector_config():
-    return json.loads(run([insole_bin(), 'config', '--dump']).stdout)['mag']
+    """realdata_common.replay_method next to the recording; (traj, detector rows, updates, det path)."""
+    traj, det, aid = replay_method(rec, os.path.dirname(rec), method, calib, tag, config)
+    updates = 0 if method == 'zupt' else aid_count(aid, 'updates')
+    return csvio.read_trajectory(traj), csvio.read_detector(det), updates, det
 
 
 def stance_terms(det, mc):
@@ -208,7 +199,7 @@ def session_iron(stem, iron_windows, wd):
 
 
 def field(D, wd):
-    mc = detector_config()
+    mc = detector_mag()
     rows, bad = [], []
     srcs = recordings(D)
     recs, iron_windows = {}, {}
