@@ -26,11 +26,13 @@ static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two boo
                                             sizeof(double) /* gradient_term, padded */ +
                                             sizeof(double) /* consistency_window, padded */,
               "MagConfig changed: update visit()");
-static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 20 * sizeof(double) +
-                                            sizeof(double) /* uint32, padded */ + sizeof(double) /* zupt_sigma_newest, padded */ +
+static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 21 * sizeof(double) +
+                                            sizeof(double) /* uint32, padded */ +
+                                            sizeof(double) /* zupt_sigma_newest, padded */ +
                                             sizeof(nav::MagConfig) + sizeof(nav::HeightConfig),
               "NavConfig changed: update visit()");
-static_assert(sizeof(nav::HeightConfig) == 8 /* aid, padded */ + 5 * sizeof(double) + sizeof(nav::FloorHeights) +
+static_assert(sizeof(nav::HeightConfig) == 8 /* aid, padded */ + 5 * sizeof(double) +
+                                               8 /* ramp_confirm_steps, padded */ + sizeof(nav::FloorHeights) +
                                                2 * sizeof(std::uint32_t) + 3 * sizeof(double) +
                                                8 /* lift_detect, padded */ + 6 * sizeof(double),
               "HeightConfig changed: update visit()");
@@ -94,6 +96,7 @@ template <typename V> void visit(nav::HeightConfig& h, V& v) {
     v.field("level_sigma_m", h.level_sigma_m);
     v.field("stair_min_rise_m", h.stair_min_rise_m);
     v.field("stair_min_slope", h.stair_min_slope);
+    v.field("ramp_confirm_steps", h.ramp_confirm_steps);
     v.field("floor_heights_m", h.floor_heights_m);
     v.field("start_floor", h.start_floor);
     v.field("floor_min_steps", h.floor_min_steps);
@@ -116,6 +119,7 @@ template <typename V> void visit(nav::NavConfig& c, V& v) {
     v.field("zupt_sigma_m_s", c.zupt_sigma_m_s);
     v.field("zupt_sigma_gain", c.zupt_sigma_gain);
     v.field("zupt_sigma_newest", c.zupt_sigma_newest);
+    v.field("zupt_floor_sigma_gain", c.zupt_floor_sigma_gain);
     v.field("zaru_sigma_1s_rad_s", c.zaru_sigma_1s_rad_s);
     v.field("zaru_gate_rad_s", c.zaru_gate_rad_s);
     v.field("zaru_block_s", c.zaru_block_s);

@@ -8,6 +8,9 @@ claim per argument:
             half's median best_error
   mti       every outdoor straight walk and run of mti_g710_foot: distance within 5 % of the
             GNSS path length
+  fast      the two gx5 walks that speed up, whose rolling stances only the stride floor finds:
+            own/34 at least 20 of its 24 steps, own/38 at least 48 of its 60 (the power law alone
+            finds 8 and 31), and their stride-point RMSE below 3 m and 12 m (15 and 29 m without)
 Exit 1 when the claim fails, 77 when the data sets are missing."""
 import os
 import sys
@@ -17,12 +20,19 @@ from realdata_common import datasets_dir, insole_bin, workdir
 from insole_tools import stance_cv
 
 claim = sys.argv[1] if len(sys.argv) > 1 else 'gx5'
-sets = {'gx5': 'gx5', 'vicon': 'pyshoe', 'mti': 'mti'}.get(claim)
+sets = {'gx5': 'gx5', 'vicon': 'pyshoe', 'mti': 'mti', 'fast': 'gx5'}.get(claim)
 if sets is None:
-    print('usage: run_stance_gaits.py gx5|vicon|mti')
+    print('usage: run_stance_gaits.py gx5|vicon|mti|fast')
     sys.exit(2)
 root = os.path.dirname(datasets_dir({'gx5': 'gx5_hallway', 'pyshoe': 'pyshoe_vicon', 'mti': 'mti_g710_foot'}[sets]))
 recs = stance_cv.recordings(root, {sets})
+# fast: (steps at least, RMSE below) per trial; measured 22 / 1.21 m and 57 / 3.06 m at the defaults
+FAST = {'own/34': (20, 3.0), 'own/38': (48, 12.0)}
+if claim == 'fast':
+    recs = [r for r in recs if r[1] in FAST]
+    if len(recs) != len(FAST):
+        print('stance_gaits fast: want gx5 trials %s, found %s' % (', '.join(FAST), ', '.join(r[1] for r in recs)))
+        sys.exit(1)
 rows = stance_cv.evaluate(insole_bin(), workdir('stance_gaits'), recs, os.environ.get('INSOLE_CONFIG'), claim)
 stance_cv.print_rows(rows)
 ok = True
@@ -31,6 +41,14 @@ if claim == 'gx5':
     ok = len(rows) > 0 and not bad
     print('gx5: steps within +/-3 %% (at least +/-1) on %d of %d trials%s: %s' % (
         len(rows) - len(bad), len(rows), (' (outside: %s)' % ', '.join(bad)) if bad else '', 'PASS' if ok else 'FAIL'))
+elif claim == 'fast':
+    for r in rows:
+        need, rmse = FAST[r['name']]
+        good = r['detected'] >= need and r['rmse_m'] < rmse
+        ok = ok and good
+        print('%s: %d steps detected (at least %d of %d walked), stride-point RMSE %.2f m (bound %.0f m): %s' % (
+            r['name'], r['detected'], need, r['walked'], r['rmse_m'], rmse, 'PASS' if good else 'FAIL'))
+    ok = ok and len(rows) == len(FAST)
 elif claim == 'vicon':
     for h, rs in sorted(stance_cv.halves(rows).items()):
         s = stance_cv.summary(rs)

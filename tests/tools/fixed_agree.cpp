@@ -39,8 +39,8 @@ const char kHelp[] = R"(usage: insole_fixed_agree RECORDING [--seconds N] [--con
 Runs the float and the fixed-point SHOE (with its adaptive threshold) on every sample, and the
 float and fixed-point QSF / iQSF / proposed GLRT on every stance's magnetic features (those of
 Navigator<float>, identity calibration), and prints how often the decisions agree. Exit status 1
-when the SHOE agreement over samples or the proposed-GLRT agreement over ready steps is below
-its bound, 2 on bad arguments, 3 on an unreadable recording.
+when the SHOE agreement over samples (the stance, and the stance admitted by the stride floor
+alone) or the proposed-GLRT agreement over ready steps is below its bound, 2 on bad arguments, 3 on an unreadable recording.
   --seconds N       only the first N seconds (default: all)
   --config FILE     parameter overrides, as for 'insole replay'
   --export FILE     the vectors for the Cortex-M4 check (tests/qemu/run_fixed_agree.sh)
@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
         std::unique_ptr<nav::ArrayFusion<float>> fusion;
         std::vector<fxv::SampleRec> samples;
         std::vector<fxv::StepRec> steps;
-        Counts c_shoe, c_shoe_fd, c_shoe_nav, c_prop, c_prop_ready, c_qsf, c_iqsf, c_step_nav;
+        Counts c_shoe, c_shoe_floor, c_shoe_fd, c_shoe_nav, c_prop, c_prop_ready, c_qsf, c_iqsf, c_step_nav;
         std::uint64_t stance_f = 0, stance_x = 0, prop_f = 0, ready = 0;
         bool have_prev = false, pending_reset = false;
         std::int64_t prev_t = 0, first_t = 0;
@@ -173,6 +173,7 @@ int main(int argc, char** argv) {
             const bool sd = shoe_d.update(in.accel.cast<double>(), in.gyro.cast<double>(), static_cast<double>(dt_f));
             const bool sx = shoe_x.update(sr.accel, sr.gyro, dt_us);
             c_shoe.add(sf, sx);
+            c_shoe_floor.add(shoe_f.floor_only(), shoe_x.floor_only());  // admitted by the stride floor alone
             if (shoe_f.statistic() > 1.0f) {
                 const double tf = static_cast<double>(shoe_f.statistic());
                 const double e = std::fabs(shoe_x.statistic() - tf) / tf;
@@ -271,6 +272,9 @@ int main(int argc, char** argv) {
                     static_cast<unsigned long long>(c_shoe.agree), static_cast<unsigned long long>(c_shoe.n),
                     100.0 * c_shoe.frac(), 100.0 * static_cast<double>(stance_f) / static_cast<double>(c_shoe.n),
                     100.0 * static_cast<double>(stance_x) / static_cast<double>(c_shoe.n));
+        std::printf("SHOE    floor-only stances, fixed vs float: %llu of %llu samples agree (%.5f %%)\n",
+                    static_cast<unsigned long long>(c_shoe_floor.agree), static_cast<unsigned long long>(c_shoe_floor.n),
+                    100.0 * c_shoe_floor.frac());
         std::printf("SHOE    float vs double (for scale): %.5f %%; float detector vs the navigator's stance: %.5f %%\n",
                     100.0 * c_shoe_fd.frac(), 100.0 * c_shoe_nav.frac());
         std::printf("GLRT    fixed vs float: %llu of %llu ready steps agree (%.4f %%), %llu of %llu steps in all; "
@@ -284,7 +288,8 @@ int main(int argc, char** argv) {
                     "GLRT statistic %.2e, gradient term %.2e (%s)\n", max_rel_shoe, max_rel_th, max_rel_glrt,
                     max_rel_grad, cfg.mag.gradient_term ? "in T" : "computed, not in T");
         std::fflush(stdout);
-        const bool pass = c_shoe.frac() >= min_samples && c_prop_ready.frac() >= min_steps && ready > 0 &&
+        const bool pass = c_shoe.frac() >= min_samples && c_shoe_floor.frac() >= min_samples &&
+                          c_prop_ready.frac() >= min_steps && ready > 0 &&
                           c_shoe_nav.agree == c_shoe_nav.n && c_step_nav.agree == c_step_nav.n;
         std::fprintf(stderr, "insole_fixed_agree: %s: %llu samples, %llu steps (%llu ready): SHOE %.5f %% (bound %.3f %%), "
                      "GLRT %.4f %% (bound %.3f %%): %s%s%s\n",

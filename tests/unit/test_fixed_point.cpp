@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -120,7 +121,8 @@ TEST(FixedPoint, ShoeWindowFollowsTheRateAndTwoSamplesAgreeWithFloat) {
 // A fast gait whose stance never stops rolling (0.7 rad/s through the whole stance: T about
 // 1.6e5, ten times the power-law threshold at this swing level). Without the stride floor no
 // stance is found; with it every stride from the third on has one, none in the middle of a swing,
-// and the fixed-point detector decides alike.
+// and the fixed-point detector decides alike. Those stances are the floor's alone (floor_only:
+// T at or above the power-law threshold, which float and fixed point expose alike).
 TEST(FixedPoint, ShoeStrideFloorFindsARollingStanceAndAgreesWithFloat) {
     for (const bool floor_on : {false, true}) {
         nav::ShoeConfig cfg;
@@ -133,6 +135,8 @@ TEST(FixedPoint, ShoeStrideFloorFindsARollingStanceAndAgreesWithFloat) {
         std::mt19937 rng(11);
         std::normal_distribution<double> n(0.0, 1.0);
         int agree = 0, total = 0, strides_with_stance = 0, mid_swing_stance = 0, stance_in_stride = 0;
+        int floor_agree = 0, floor_only = 0, stances = 0, pl_above = 0;
+        double max_rel_pl = 0.0;
         const int per_stride = 200;  // 1 s strides, stance 40 %
         for (int k = 0; k < per_stride * 30; ++k) {
             const double ph = static_cast<double>(k % per_stride) / per_stride;
@@ -145,6 +149,13 @@ TEST(FixedPoint, ShoeStrideFloorFindsARollingStanceAndAgreesWithFloat) {
             const std::int32_t wq[3] = {fx::gyro_q(w.x()), fx::gyro_q(w.y()), fx::gyro_q(w.z())};
             const bool a = fd.update(f, w, 0.005), b = xd.update(fq, wq, 5000u);
             agree += a == b ? 1 : 0;
+            floor_agree += fd.floor_only() == xd.floor_only() ? 1 : 0;
+            stances += a ? 1 : 0;
+            floor_only += fd.floor_only() ? 1 : 0;
+            if (fd.floor_only() && !a) ADD_FAILURE() << "floor_only on a swing sample " << k;
+            pl_above += fd.power_law_threshold() > fd.threshold() ? 1 : 0;
+            const double plx = std::exp2(static_cast<double>(xd.log2_power_law_threshold_q32()) / 4294967296.0);
+            max_rel_pl = std::max(max_rel_pl, std::fabs(plx - fd.power_law_threshold()) / fd.power_law_threshold());
             ++total;
             if (a && still) ++stance_in_stride;
             if (a && amp > 0.5) ++mid_swing_stance;
@@ -153,10 +164,15 @@ TEST(FixedPoint, ShoeStrideFloorFindsARollingStanceAndAgreesWithFloat) {
                 stance_in_stride = 0;
             }
         }
+        EXPECT_EQ(pl_above, 0);  // the floor only ever raises the threshold
+        EXPECT_LT(max_rel_pl, 1e-4);
+        EXPECT_GE(floor_agree, total - total / 500) << floor_agree << " of " << total;
         if (floor_on) {
+            EXPECT_GT(floor_only, stances * 9 / 10) << floor_only << " of " << stances;
             EXPECT_EQ(strides_with_stance, 28);
             EXPECT_GT(fd.stride_floor(), 1e4);  // set: the power law missed the last valley
         } else {
+            EXPECT_EQ(floor_only, 0);
             EXPECT_EQ(strides_with_stance, 0);
             EXPECT_EQ(fd.stride_floor(), 0.0);
         }

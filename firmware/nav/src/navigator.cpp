@@ -137,16 +137,24 @@ void Navigator<S, Pol>::navigate(const ImuSample<S>& in, bool stance, const Samp
     if (iv.gap_s > S(0)) ekf_.predict(x_.C, a_n, iv.gap_s);
     profile::end(profile::Stage::Predict);
     profile::begin(profile::Stage::Zupt);
+    // A stance sample only the stride floor admits (a foot still rolling): its ZUPT is weighed
+    // against the power law's threshold (NavConfig::zupt_floor_sigma_gain), and it takes no ZARU
+    // (a rolling foot's rate is no gyro bias) and no part in the stance's magnetic field.
+    const bool floor_only = stance && shoe_.floor_only();
     if (stance) {
         // A still foot whose vertical specific force says it moves (a lift): no vertical ZUPT.
         const bool riding = height_.stance_sample(a_n.z() + g_n_.z(), !prev_stance_, ekf_, x_, health_);
-        zupt_.apply(shoe_.statistic(), shoe_.newest_statistic(), shoe_.threshold(), ekf_, x_, health_, riding);
-        if (!start_stance_moving_) zaru_.stance_sample(in.gyro, ekf_, x_, health_);
+        zupt_.apply(shoe_.statistic(), shoe_.newest_statistic(), shoe_.power_law_threshold(), floor_only, ekf_, x_,
+                    health_, riding);
+        if (!start_stance_moving_ && !floor_only) zaru_.stance_sample(in.gyro, ekf_, x_, health_);
     }
     profile::end(profile::Stage::Zupt);
     if (stance) {
+        // The stance's field from the samples the power law admits: a rolling foot turns the
+        // sensor through the field, and a stance of such samples alone is left out like a blip
+        // in the swing.
         if (!prev_stance_) mag_.acc.reset();
-        mag_.acc.add(in);
+        if (!floor_only) mag_.acc.add(in);
     }
     reorthonormalize_if_due();
     if (!stance && prev_stance_) height_.swing_started(x_.p.z());

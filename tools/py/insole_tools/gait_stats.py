@@ -7,8 +7,11 @@ the real sets (pyshoe_vicon, gx5_hallway):
             8-IMU frames are decoded and averaged exactly as the board's decode block says),
             block-averaged to a common 200 Hz so that the peak values do not depend on the
             recording rate (the real sets are 200 Hz)
-  stance    the `stance` column of `insole replay` (the navigator's own gait-adaptive SHOE
-            detector, default parameters), i.e. what the product acts on
+  stance    the `stance` column of `insole replay` with the stride floor off (STANCE_CONFIG):
+            the power-law SHOE detector's stances, the ones that take a full-weight ZUPT and the
+            ZARU. The floor (on by default) adds floor-only samples at the edges of a stance and
+            in slow swings, weighed as weak ZUPTs; counted as stance they moved the simulated
+            stance fraction 0.222 -> 0.337 and the heel-strike window off the strike
   stride    from one stance onset to the next; strides longer than 2.5 s (stops, turns on the
             spot, the rests at both ends) are left out
   walking   a trial whose median stride period is at least 0.9 s (running: under 0.86 s), with
@@ -166,8 +169,19 @@ def insole_bin():
     return b
 
 
+# The stance definition of these statistics (and of stance-realism): the power-law detector alone.
+STANCE_CONFIG = {'shoe': {'floor_factor': 0}}
+
+
+def stance_config_file(directory):
+    path = os.path.join(directory, 'stance_config.json')
+    with open(path, 'w') as f:
+        json.dump(STANCE_CONFIG, f)
+    return path
+
+
 def replay(rec, traj):
-    run([insole_bin(), 'replay', rec, '-o', traj])
+    run([insole_bin(), 'replay', rec, '-o', traj, '--config', stance_config_file(os.path.dirname(os.path.abspath(traj)))])
 
 
 def sim_stats(scenario, wd, seed):

@@ -43,11 +43,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, '..', '..', '..'))
 
 # The default grid of `fit` (the parameters of the SHOE detector that are fitted to data).
-# The stride floor's two parameters; the grid also holds the point with the floor switched off
-# (OFF_POINT), so that "off" can win.
+# The stride floor's two parameters and the weight of the stances only the floor admits; the grid
+# also holds the point with the floor switched off (OFF_POINT), so that "off" can win. The grid
+# of docs/results.md#stance-weighted.
 DEFAULT_GRID = {
-    'shoe.floor_factor': [2.0, 3.0, 4.0],
-    'shoe.valley_ratio': [20.0, 30.0, 50.0, 100.0],
+    'shoe.floor_factor': [2.0, 3.0],
+    'shoe.valley_ratio': [30.0, 50.0, 100.0],
+    'zupt_floor_sigma_gain': [0.0, 10.0, 100.0, 10000.0],
 }
 OFF_POINT = {'shoe.floor_factor': 0.0}
 

@@ -34,7 +34,7 @@ import subprocess
 import sys
 import tempfile
 
-from . import score
+from . import gait_stats, score
 from .cli import output_option
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -153,7 +153,8 @@ def sim_stats(insole, scenario, seeds, stance=None, gait=None):
         for s in seeds:
             rec = os.path.join(tmp, 's%d.lcmlog' % s)
             run([insole, 'sim', scen, '--seed', str(s), '-o', rec])
-            run([insole, 'replay', rec, '-o', os.path.join(tmp, 's%d.traj.csv' % s)])
+            run([insole, 'replay', rec, '-o', os.path.join(tmp, 's%d.traj.csv' % s),
+                 '--config', gait_stats.stance_config_file(tmp)])
         try:
             return score.stance_rate(tmp)
         except score.ScoreError as e:

@@ -40,7 +40,7 @@ struct ShoeConfig {
     // floor of that stride, and the threshold is at least floor_factor x the last stride's floor,
     // at most swing_level / valley_ratio. A fast walk's stance, never as still as the power law
     // assumes, is then found from the second stride on. floor_factor = 0 switches it off.
-    double floor_factor = 0.0;  // off by default: chosen so by tools/stance-cv fit (docs/results.md#stance-gaits)
+    double floor_factor = 3.0;  // on (3) since its stances' ZUPTs are weighed (NavConfig::zupt_floor_sigma_gain): tools/stance-cv fit (docs/results.md#stance-gaits)
     double valley_ratio = 30.0;
     // Minimum stance duration: a run of "still" decisions is used as a stance (ZUPT, ZARU, step
     // events, alignment) only from its sample that makes it at least min_stance_s long (the
@@ -161,6 +161,12 @@ struct HeightConfig {
     // at least stair_min_slope (a 1:4 ramp is the steepest one walks); otherwise it is a ramp.
     double stair_min_rise_m = 0.12;
     double stair_min_slope = 0.25;
+    // A level run is ended by a stair step at once, by ramp steps only when ramp_confirm_steps
+    // of them come in a row: a lone step classed ramp between level steps is the level's own
+    // per-step drift (real flat walks rise 3-5 cm per step on some sensors, and steps at the top
+    // of that spread pass the level slope; docs/notes/height-aid.md), and it takes no level
+    // update. A 1:12 ramp is ramp step after ramp step. 1: every ramp step ends the run.
+    std::uint32_t ramp_confirm_steps = 2;
     // Floors: storey heights (site.json: "height": {"floor_heights_m": [0, 3.5, 7]}) or, without
     // them, a nominal storey height and the level heights seen so far. A level seen on at least
     // floor_min_steps level steps is a floor level; a new level run within floor_snap_m of one,
@@ -193,6 +199,14 @@ struct NavConfig {
     ShoeConfig shoe{};
     double zupt_sigma_m_s = 0.005;         // ZUPT pseudo-measurement std of a still window
     double zupt_sigma_gain = 1.0;          // std x (1 + gain T/gamma): weaker near the threshold
+    // gamma there is the power-law threshold (ShoeDetector::power_law_threshold), not the one the
+    // stride floor raised. A stance sample that only the floor admits (ShoeDetector::floor_only:
+    // T >= gamma) counts as a stance (steps, stance flag) but is a foot still rolling, often at
+    // tens of deg/s (docs/notes/stance-gaits.md): its std is further x (1 + zupt_floor_sigma_gain
+    // (T/gamma - 1)), a weak velocity measurement rather than a zero; those samples take no ZARU
+    // (the ZARU's gate refuses a rolling foot anyway). 0: no further weighting. 10: chosen with
+    // the floor's parameters by tools/stance-cv fit (docs/results.md#stance-gaits).
+    double zupt_floor_sigma_gain = 10.0;
     // T in that std is max(T, the newest sample's own term) instead of the window mean alone.
     // The causal window releases a stance only when the mean over its W samples passes gamma, so
     // the first samples of a toe-off get full-weight ZUPTs while the foot already moves (simulated

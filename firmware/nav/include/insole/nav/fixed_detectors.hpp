@@ -209,6 +209,8 @@ public:
         stat_ = 0;
         l_swing_ = l_ref_;
         l_th_ = l_gamma_;
+        l_pl_ = l_gamma_;
+        floor_only_ = false;
         in_valley_ = false;
         valley_missed_ = false;
         l_vmin_ = 0;
@@ -245,13 +247,14 @@ public:
             sw = add_sat(sw, w2_[k]);
         }
         stat_ = add_sat(mul_scale(sa, k_a_), mul_scale(sw, k_w_));
-        if (!adaptive_) return stat_ < gamma_q_;
+        if (!adaptive_) return stat_ < gamma_q_;  // no stride floor: floor_only_ stays false
         // Swing level: peak hold of T with exact exponential decay in the log domain.
         const std::int64_t l_stat = log2_q32(stat_) - (std::int64_t{kStatQ} << 32);
         const std::int64_t decayed = l_swing_ - static_cast<std::int64_t>((decay_q48_per_us_ * dt_us) >> 16);
         l_swing_ = l_stat > decayed ? l_stat : decayed;
         if (l_swing_ < kLogFloor) l_swing_ = kLogFloor;  // keeps the power-law product in range
         std::int64_t lt = l_gamma_over_ref_ + mul_q16(l_swing_, exponent_q16_);
+        l_pl_ = lt < l_gmin_ ? l_gmin_ : (lt > l_gmax_ ? l_gmax_ : lt);
         if (floor_on_) {
             const std::int64_t gate = l_swing_ - l_ratio_;
             if (l_stat < gate) {
@@ -271,12 +274,18 @@ public:
         if (lt < l_gmin_) lt = l_gmin_;
         if (lt > l_gmax_) lt = l_gmax_;
         l_th_ = lt;
-        return l_stat < l_th_;
+        const bool stance = l_stat < l_th_;
+        floor_only_ = stance && !(l_stat < l_pl_);
+        return stance;
     }
 
     std::uint64_t statistic_q16() const { return stat_; }
     // log2 of the threshold in Q32 (adaptive), or gamma's when the threshold is fixed.
     std::int64_t log2_threshold_q32() const { return adaptive_ ? l_th_ : l_gamma_; }
+    // The same without the stride floor (ShoeDetector::power_law_threshold), and whether the last
+    // sample was a stance only because the floor raised the threshold (ShoeDetector::floor_only).
+    std::int64_t log2_power_law_threshold_q32() const { return adaptive_ ? l_pl_ : l_gamma_; }
+    bool floor_only() const { return floor_only_; }
     double statistic() const { return stat_to_double(stat_); }
     int window() const { return window_; }
 
@@ -296,7 +305,8 @@ private:
     Scale k_a_{}, k_w_{};
     std::uint64_t gamma_q_ = 0, stat_ = 0;
     std::int64_t exponent_q16_ = 0, l_gamma_over_ref_ = 0, l_gmin_ = 0, l_gmax_ = 0, l_ref_ = 0, l_gamma_ = 0;
-    std::int64_t l_swing_ = 0, l_th_ = 0;
+    std::int64_t l_swing_ = 0, l_th_ = 0, l_pl_ = 0;  // l_pl_: the power law's alone
+    bool floor_only_ = false;
     std::uint64_t decay_q48_per_us_ = 0;
     bool floor_on_ = false, in_valley_ = false, valley_missed_ = false;
     std::int64_t l_kappa_ = 0, l_ratio_ = 0, l_vmin_ = 0, l_floor_ = 0;  // stride floor, log2 Q32

@@ -47,7 +47,9 @@ public:
         stat_ = S(0);
         newest_ = S(0);
         swing_level_ = S(cfg_.swing_ref);
+        stance_ = false;
         threshold_ = gamma_;
+        power_law_ = gamma_;
         in_valley_ = false;
         valley_missed_ = false;
         valley_min_ = S(0);
@@ -85,10 +87,12 @@ public:
         // Minimum stance duration: the length of the current still run, saturating at min_run_.
         if (!(stat_ < threshold_)) {
             run_ = 0;
+            stance_ = false;
             return false;
         }
         if (run_ < min_run_) ++run_;
-        return run_ >= min_run_;
+        stance_ = run_ >= min_run_;
+        return stance_;
     }
 
     S statistic() const { return stat_; }
@@ -97,6 +101,12 @@ public:
     // is still below the threshold (NavConfig::zupt_sigma_newest).
     S newest_statistic() const { return newest_; }
     S threshold() const { return threshold_; }
+    // The threshold the power law alone gives (clamped to [gamma_min, gamma_max]); the same as
+    // threshold() unless the stride floor raised it.
+    S power_law_threshold() const { return power_law_; }
+    // The last sample was a stance only because the stride floor raised the threshold: T is at
+    // or above the power-law threshold (NavConfig::zupt_floor_sigma_gain weighs its ZUPT).
+    bool floor_only() const { return stance_ && !(stat_ < power_law_); }
     S swing_level() const { return swing_level_; }
     S stride_floor() const { return floor_; }
     int window() const { return window_; }
@@ -108,6 +118,7 @@ private:
     void adapt(S dt) {
         if (!cfg_.adaptive) {
             threshold_ = gamma_;
+            power_law_ = gamma_;
             return;
         }
         using detmath::exp;
@@ -120,6 +131,7 @@ private:
         swing_level_ = stat_ > decayed ? stat_ : decayed;
         const S lg = log_gamma_over_ref_ + exponent_ * log(swing_level_);
         S th = exp(lg);
+        power_law_ = th < gamma_min_ ? gamma_min_ : (th > gamma_max_ ? gamma_max_ : th);
         if (floor_factor_ > S(0)) {
             // Stride floor: the minimum of T over the last valley (a run below the gate), kept
             // only when the power law missed it (the valley's stillest sample was above the
@@ -167,6 +179,8 @@ private:
     S newest_ = S(0);
     S swing_level_ = S(1);
     S threshold_ = S(1);
+    S power_law_ = S(1);  // the threshold without the stride floor
+    bool stance_ = false;  // the last decision
 };
 
 }  // namespace insole::nav

@@ -11,21 +11,25 @@ namespace insole::nav {
 // The zero-velocity update of a stance sample (NavConfig::zupt_sigma_*): a window that only just
 // passed the stance test is weaker evidence of rest than a still one, so the std grows with T/gamma.
 // With NavConfig::zupt_sigma_newest, T is the larger of the window's statistic and the newest
-// sample's own term (docs/notes/vertical-drift.md).
+// sample's own term (docs/notes/vertical-drift.md). gamma is the power-law threshold; a sample
+// that only the stride floor admits is weaker still (NavConfig::zupt_floor_sigma_gain).
 template <typename S> class ZeroVelocityUpdate {
 public:
     void configure(const NavConfig& cfg) {
         sigma_ = S(cfg.zupt_sigma_m_s);
         gain_ = S(cfg.zupt_sigma_gain);
+        floor_gain_ = S(cfg.zupt_floor_sigma_gain);
         newest_ = cfg.zupt_sigma_newest;
     }
 
     template <CovariancePredict Pol>
-    void apply(S statistic, S newest_statistic, S threshold, ErrorStateEkf<S, Pol>& ekf, NominalState<S>& x,
-               HealthCounters& h, bool vertical_free = false) const {
+    void apply(S statistic, S newest_statistic, S threshold, bool floor_only, ErrorStateEkf<S, Pol>& ekf,
+               NominalState<S>& x, HealthCounters& h, bool vertical_free = false) const {
         VecN<S> dx;
         const S t = newest_ && newest_statistic > statistic ? newest_statistic : statistic;
-        const S sigma = sigma_ * (S(1) + gain_ * t / threshold);
+        const S r = t / threshold;
+        S sigma = sigma_ * (S(1) + gain_ * r);
+        if (floor_only) sigma *= S(1) + floor_gain_ * (r - S(1));
         // A lift ride: the cabin's vertical speed is not zero, so the vertical axis carries
         // (almost) nothing: 1000 m/s (10 m/s would still pull 10 % of a 10 s ride back to zero).
         // One call site (so that the update inlines as before), the vertical std chosen here.
@@ -37,7 +41,7 @@ public:
     }
 
 private:
-    S sigma_ = S(0), gain_ = S(0);
+    S sigma_ = S(0), gain_ = S(0), floor_gain_ = S(0);
     bool newest_ = false;
 };
 
