@@ -95,6 +95,10 @@ set_tests_properties(py_test_field_stats PROPERTIES LABELS py TIMEOUT 120 ENVIRO
 # The shoe's magnetometer iron from the gyro over strides (mag-iron), on synthetic strides.
 add_test(NAME py_test_mag_iron COMMAND ${_pytest} ${_py}/test_mag_iron.py)
 set_tests_properties(py_test_mag_iron PROPERTIES LABELS py TIMEOUT 120 ENVIRONMENT "${INSOLE_PYTHONPATH}")
+# step-rise (a level walk's rise per step under gyro timing and scale perturbations): the perturbed
+# copy of a recording and the refusal of bad arguments.
+add_test(NAME py_test_step_rise COMMAND ${_pytest} ${_py}/test_step_rise.py)
+set_tests_properties(py_test_step_rise PROPERTIES LABELS py TIMEOUT 120 ENVIRONMENT "INSOLE_LCMTYPES_PY=${_lcmpy};${INSOLE_PYTHONPATH}")
 # The one trajectory/truth CSV reader of the Python tools: each error names file, line and field.
 add_test(NAME py_test_csvio COMMAND ${_pytest} ${_py}/test_csvio.py)
 set_tests_properties(py_test_csvio PROPERTIES LABELS py TIMEOUT 120 ENVIRONMENT "${INSOLE_PYTHONPATH}")

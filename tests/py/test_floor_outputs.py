@@ -56,7 +56,8 @@ def runs(seq):
 def test_the_navigator_climbs_the_building(walk):
     seq = runs(v[0] for v in walk['nav'].values())
     print('board navigator floors:', seq, 'product CSV floors:', runs(walk['product']))
-    assert seq == [0, 1, 2, 3, 2, 0]  # the scenario: stairs 0 -> 3, down to 2, the lift to 0
+    # The scenario: stairs 0 -> 3, down to 2, the lift to 0 (the floor follows the cabin past 1).
+    assert seq == [0, 1, 2, 3, 2, 1, 0]
     # The board's float navigator and `insole replay`'s: the same floor at every output.
     board = [v[0] for v in walk['nav'].values()]
     assert len(board) == len(walk['product'])
@@ -80,7 +81,7 @@ def test_can_frames_carry_the_navigators_floor(walk):
           (len(poses), len(wrong), worst))
     assert not wrong
     assert worst <= 0.0025 + 1e-6  # half a step of 0.005
-    assert runs(p.floor for p in poses) == [0, 1, 2, 3, 2, 0]
+    assert runs(p.floor for p in poses) == [0, 1, 2, 3, 2, 1, 0]
 
 
 def cobs_decode(b):

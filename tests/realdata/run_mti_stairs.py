@@ -15,15 +15,21 @@ rise, ratio) and the barometer's own noise and closure.
   run_mti_stairs.py          all flights; exit 1 unless the bound is met on every one (open)
   run_mti_stairs.py --met    only the flights in MET (the ones that met the bound when the runner
                              was written): a regression guard, exit 1 when one of them misses
+  run_mti_stairs.py --flat   the level recordings (straight walks and runs, the hallway walk): the
+                             navigator's end height above its start, the barometer's beside it;
+                             exit 1 unless every walk in FLAT_MET ends within FLAT_BOUND of its
+                             start level (the others are printed: open)
 
 Exit 77 when the data set is missing."""
 import glob
 import math
 import os
+import re
 import sys
 
 import numpy as np
 
+import realdata_common
 from realdata_common import datasets_dir, workdir, import_and_replay
 from insole_tools import csvio
 
@@ -34,6 +40,15 @@ SPAN_S = 1.0
 MET = ('foot_run_outdoor/2022_1_12_stair_run_downup_foot1:down', 'foot_run_outdoor/2022_1_12_stair_run_downup_foot1:up',
        'foot_run_outdoor/2022_1_12_stair_run_up_foot1:up', 'foot_run_outdoor/2022_1_12_stair_up_run_foot2:up',
        'foot_walk_outdoor/2022_1_12_stair_walk_down_up_foot1:up')
+
+# Level recordings: they start and end on the same floor or street (the barometer's own end-minus-
+# start over them is 0.02-0.51 m, its drift over a minute). FLAT_MET: the walks that ended within
+# FLAT_BOUND when the lone-ramp rule (height.ramp_confirm_steps) came in; the 70 m walk ended
+# 0.33-0.81 m up before it (docs/notes/height-aid.md). The indoor run foot1 met it too with the
+# stride floor off (+0.03 m), not with it on (+0.54 m, docs/results.md#mti-flat).
+FLAT_BOUND = 0.30
+FLAT_MET = ('foot_walk_outdoor/2022_1_12_straight_walk_70_foot1', 'foot_walk_indoor/2022_1_13_straight_walk_foot1',
+            'foot_walk_indoor/2022_1_13_straight_walk_foot2')
 
 
 def baro_series(path):
@@ -69,9 +84,57 @@ def flights(name, tb, hs):
     return [('up' if '_up' in name else 'down', t0, t1)]
 
 
+def flat(d, wd):
+    srcs = sorted(glob.glob(os.path.join(d, 'foot_*', '*straight*_imu.csv')) + glob.glob(os.path.join(d, '*_imu.csv')))
+    if not srcs:
+        print('FAIL: no level recordings (*straight*_imu.csv) under %s' % d)
+        return 1
+    print('| recording | steps | level / ramp / stair steps | navigator end height (m) | barometer (m) | within %.2f m |' % FLAT_BOUND)
+    print('|---|---|---|---|---|---|')
+    bad, seen = [], []
+    for src in srcs:
+        base = src[:-len('_imu.csv')]
+        rel = os.path.relpath(base, d)
+        baro = base + '_baro.csv'
+        if not os.path.exists(baro):
+            print('FAIL: %s has no barometer file %s' % (src, baro))
+            return 1
+        tb, _, hs = baro_series(baro)
+        _, traj, _ = import_and_replay('mti_g710_foot', src, wd)
+        tr = csvio.read_trajectory(traj)
+        t, hn, st = tr['t'] - tr['t'][0], -tr['z'], tr['stance'] > 0.5
+        nav = at(t, hn, t[-1], st) - at(t, hn, 0.0, st)
+        bar = at(tb, hs, tb[-1]) - at(tb, hs, tb[0])
+        counts = steps_line()
+        ok = abs(nav) <= FLAT_BOUND
+        print('| %s | %s | %+.2f | %+.2f | %s |' % (rel, counts, nav, bar, 'met' if ok else '**missed**'))
+        seen.append(rel)
+        if rel in FLAT_MET and not ok:
+            bad.append(rel)
+    missing = [k for k in FLAT_MET if k not in seen]
+    if missing:
+        print('FAIL: recordings of FLAT_MET not found: %s' % ', '.join(missing))
+        return 1
+    print('mti level walks (--flat): %d of %d in FLAT_MET within %.2f m of their start level%s: %s' % (
+        len(FLAT_MET) - len(bad), len(FLAT_MET), FLAT_BOUND, (' (outside: %s)' % ', '.join(bad)) if bad else '',
+        'PASS' if not bad else 'FAIL'))
+    return 0 if not bad else 1
+
+
+def steps_line():
+    """'N | L / R / S' from the last replay's height summary line."""
+    m = re.search(r'(\d+) level, (\d+) stair \(.*?\), (\d+) ramp steps', realdata_common.last_replay_stderr or '')
+    if not m:
+        raise csvio.CsvError('insole replay', 0, 'no height summary line in its output')
+    lv, stair, ramp = (int(g) for g in m.groups())
+    return '%d | %d / %d / %d' % (lv + stair + ramp, lv, ramp, stair)
+
+
 def main():
-    met_only = '--met' in sys.argv[1:]
     d = datasets_dir('mti_g710_foot')
+    if '--flat' in sys.argv[1:]:
+        return flat(d, workdir('mti_flat'))
+    met_only = '--met' in sys.argv[1:]
     wd = workdir('mti_stairs')
     srcs = sorted(glob.glob(os.path.join(d, 'foot_*', '*stair*_imu.csv')))
     if not srcs:

@@ -265,6 +265,24 @@ TEST(ConfigRanges, ZaruAndAlignmentOutOfRangeIsRefusedAndFarWarns) {
     expect_warns(R"({"zaru_block_s": 0.5})", "params.json: zaru_block_s = 0.5 is far from the validated values [0.01, 0.2] s");
 }
 
+TEST(ConfigRanges, ZuptFloorSigmaGainOutOfRangeIsRefusedAndFarWarns) {
+    expect_refused(R"({"zupt_floor_sigma_gain": -1})", "params.json: zupt_floor_sigma_gain = -1 is outside [0, 10000]");
+    expect_refused(R"({"zupt_floor_sigma_gain": 20000})",
+                   "params.json: zupt_floor_sigma_gain = 20000 is outside [0, 10000]");
+    expect_warns(R"({"zupt_floor_sigma_gain": 5000})",
+                 "params.json: zupt_floor_sigma_gain = 5000 is far from the validated values [0, 1000]");
+}
+
+TEST(ConfigRanges, HeightOutOfRangeIsRefusedAndFarWarns) {
+    expect_refused(R"({"height": {"level_slope_max": -1}})", "params.json: height.level_slope_max = -1 is outside [0, 0.5] m/m");
+    expect_refused(R"({"height": {"ramp_confirm_steps": 0}})",
+                   "params.json: height.ramp_confirm_steps = 0 is outside [1, 8] steps");
+    expect_refused(R"({"height": {"ramp_confirm_steps": 9}})",
+                   "params.json: height.ramp_confirm_steps = 9 is outside [1, 8] steps");
+    expect_warns(R"({"height": {"ramp_confirm_steps": 5}})",
+                 "params.json: height.ramp_confirm_steps = 5 is far from the validated values [1, 3] steps");
+}
+
 TEST(ConfigRanges, RecordingNoiseBlockIsCheckedToo) {
     nav::NavConfig cfg;
     try {

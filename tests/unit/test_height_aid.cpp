@@ -73,6 +73,7 @@ struct Walk {
     NominalState<double> x;
     HeightAid<double> aid;
     HealthCounters h;
+    double step_var = 0.02 * 0.02;  // m^2 of height variance added per step
     explicit Walk(const NavConfig& c) : cfg(c) {
         ekf.init(cfg);
         aid.configure(cfg, 400.0);
@@ -80,7 +81,7 @@ struct Walk {
     }
     StepKind step(double rise, double run, double drift) {
         // The INS error grows between stances: the height variance as much as a step's.
-        ekf.P_mutable()(State::pos.idx + 2, State::pos.idx + 2) += 0.02 * 0.02;
+        ekf.P_mutable()(State::pos.idx + 2, State::pos.idx + 2) += step_var;
         x.p.z() -= rise;
         x.p.z() += drift;
         x.p.x() += run;
@@ -140,6 +141,35 @@ TEST(HeightAid, ALandingNearAKnownLevelIsNotThatLevel) {
     EXPECT_GT(-v.x.p.z(), 1.8);
 }
 
+// A flat street walk on a sensor whose level steps rise 4.5 cm each (mti_g710_foot's outdoor
+// straight_walk_70_foot1: +3.6 cm mean, docs/notes/height-aid.md), so that a step now and then
+// rises 7.5 cm and is classed a ramp. A lone ramp step between level steps keeps the level run;
+// with ramp_confirm_steps 1 (the rule before) each one began a new level 0.1-0.2 m up, the gate
+// refused the start level, and the walk ended 0.33 m above its start (here 0.68 m against 0.09 m).
+TEST(HeightAid, ALoneRampStepOnAFlatWalkKeepsTheLevel) {
+    auto walk = [](const NavConfig& cfg) {
+        Walk w{cfg};
+        w.step_var = 0.0076 * 0.0076;  // that walk's per-step height std (its steps CSV's sigma_dz)
+        int ramps = 0;
+        for (int i = 0; i < 40; ++i) {
+            const bool lone = i == 16 || i == 21 || i == 23 || i == 30;
+            const StepKind k = w.step(0.0, 1.6, lone ? -0.075 : -0.045);
+            EXPECT_EQ(k, lone ? StepKind::RampUp : StepKind::Level) << "step " << i;
+            ramps += lone;
+        }
+        EXPECT_EQ(ramps, 4);
+        EXPECT_EQ(w.h.height_ramp_steps, 4u);
+        return -w.x.p.z();
+    };
+    const double kept = walk(NavConfig{});
+    // 0.09 m is where the level update itself holds a height that rises 4.5 cm a step (each
+    // update takes about a third of the offset at these variances); this rule adds nothing.
+    EXPECT_LT(std::fabs(kept), 0.12) << "the flat walk must end on its start level";
+    NavConfig before;
+    before.height.ramp_confirm_steps = 1;
+    EXPECT_GT(walk(before), 0.3) << "every ramp step ending the run gives the drift back (the test can fail)";
+}
+
 TEST(HeightAid, FloorFromSiteHeightsAndFromTheLevelsWalked) {
     NavConfig site;
     site.height.floor_heights_m.count = 4;
@@ -191,9 +221,19 @@ TEST(HeightAid, LiftRideStartsOnVerticalForceAndEndsWhenSettled) {
     EXPECT_LT(on_at, 200);
     EXPECT_EQ(w.h.lift_rides, 1u);
     EXPECT_NEAR(w.x.v.z(), -0.5 * (on_at + 1) / 400.0, 0.02);
-    // Cruising (no force, 1 m/s): the ride goes on.
+    // Cruising (no force, 1 m/s): the ride goes on, and the floor follows the cabin one storey
+    // up (3 m in 2000 samples; the navigator integrates the height, moved here by hand).
     w.x.v.z() = -1.0;
-    for (int i = 0; i < 2000; ++i) EXPECT_TRUE(w.aid.stance_sample(0.0, false, w.ekf, w.x, w.h));
+    NavOutput<double> mid;
+    for (int i = 0; i < 2000; ++i) {
+        w.x.p.z() -= 3.0 / 2000;
+        EXPECT_TRUE(w.aid.stance_sample(0.0, false, w.ekf, w.x, w.h));
+        if (i == 1000) w.aid.fill(mid);  // 1.5 m up: still floor 0 (a floor owns up to 3/4 storey)
+    }
+    EXPECT_EQ(mid.floor, 0);
+    NavOutput<double> top;
+    w.aid.fill(top);
+    EXPECT_EQ(top.floor, 1) << "the floor is updated during the ride";
     // Stopped: ended after lift_settle_s of low force and speed.
     w.x.v.z() = -0.01;
     int off_at = -1;
@@ -201,10 +241,12 @@ TEST(HeightAid, LiftRideStartsOnVerticalForceAndEndsWhenSettled) {
         if (!w.aid.stance_sample(0.0, false, w.ekf, w.x, w.h)) off_at = i;
     ASSERT_GE(off_at, 0);
     EXPECT_NEAR(off_at, 400, 150);
-    // The cabin went up one storey (the navigator integrated it); the next level step is on a
-    // level never walked: the floor is a guess, its confidence capped, until a known level.
-    w.x.p.z() -= 3.0;
-    w.step(0.0, 1.3, 0.0);
+    // The first step out of the cabin carries the ride's 3 m: not a stair, not classified.
+    EXPECT_EQ(w.aid.on_step(-3.0, 1.0, w.ekf, w.x, w.h), StepKind::Unknown);
+    EXPECT_EQ(w.aid.summary().stairs_up, 0u);
+    // The next level step is on a level never walked: the floor is a guess, its confidence
+    // capped, until a known level.
+    EXPECT_EQ(w.step(0.0, 1.3, 0.0), StepKind::Level);
     NavOutput<double> out;
     w.aid.fill(out);
     EXPECT_FALSE(w.aid.summary().height_observed);

@@ -27,4 +27,5 @@ VERBS = {
     'export': ('export', 'pose tracks of an LCM log as GeoJSON and Foxglove MCAP (insole export)'),
     'doc-commands': ('doc_commands', 'the README\'s command table from insole --help (--write / --check)'),
     'mag-iron': ('mag_iron', 'the shoe\'s magnetometer iron from the gyro over strides, and how constant the field is'),
+    'step-rise': ('step_rise', 'a level walk\'s rise per step, and what gyro timing and sensor scale do to it'),
 }

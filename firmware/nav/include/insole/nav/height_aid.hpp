@@ -70,6 +70,8 @@ public:
         lift_min_n_ = minst < 0.0 ? 0u : static_cast<std::uint32_t>(minst > 1e9 ? 1e9 : minst);
         const double maxn = std::ceil(c_.lift_max_s * rate_hz);
         lift_max_n_ = maxn < 1.0 ? 1u : static_cast<std::uint32_t>(maxn > 1e9 ? 1e9 : maxn);
+        const double fl = std::ceil(kRideFloorEvery_s * rate_hz);
+        ride_floor_n_ = fl < 1.0 ? 1u : static_cast<std::uint32_t>(fl > 1e7 ? 1e7 : fl);
     }
 
     // Navigation starts at height z0 (NED): the start level is floor start_floor.
@@ -79,10 +81,12 @@ public:
         start_z_ = z0;
         add_level(z0, S(0));  // the start stance is on a level by definition
         break_run_ = S(0);
+        ramp_run_ = 0;
         cur_level_ = 0;
         floor_ = static_cast<std::int16_t>(c_.start_floor);
         floor_conf_ = S(1);
         riding_ = false;
+        ride_step_ = false;
         ride_end_run_ = 0;
     }
 
@@ -121,12 +125,16 @@ public:
                 ekf.P_mutable()(State::vel.idx + 2, State::vel.idx + 2) += sv * sv;
                 ride_z0_ = x.p.z() - zint_;
                 have_ref_ = false;
+                ride_step_ = true;
                 ++h.lift_rides;
             }
             return riding_;
         }
         ++ride_n_;
         ++h.lift_samples;
+        // The floor follows the cabin (its confidence falls with the height's variance, which
+        // the ride's accelerometer integral grows), a few times a second, not every sample.
+        if (ride_n_ % ride_floor_n_ == 0) update_floor(x.p.z(), ekf);
         const S vz = x.v.z() < S(0) ? -x.v.z() : x.v.z();
         ride_end_run_ = (a < lift_accel_ * S(0.5) && vz < lift_stop_) ? ride_end_run_ + 1u : 0u;
         if (ride_end_run_ >= lift_settle_n_ || ride_n_ >= lift_max_n_) end_ride(x.p.z());
@@ -148,9 +156,21 @@ public:
             update_floor(x.p.z(), ekf);
             return last_kind_;
         }
+        if (ride_step_) {
+            // The first step out of a lift: its height change is the ride's, not a stair's or a
+            // ramp's; it is not classified, and the next level step begins a new level run.
+            ride_step_ = false;
+            last_kind_ = StepKind::Unknown;
+            break_run_ += run;
+            ramp_run_ = 0;
+            update_floor(x.p.z(), ekf);
+            return last_kind_;
+        }
         const StepKind k = classify_step(double(dz), double(run), c_);
         last_kind_ = k;
         break_run_ += run;
+        const bool ramp = k == StepKind::RampUp || k == StepKind::RampDown;
+        ramp_run_ = ramp ? ramp_run_ + 1u : 0u;
         if (k == StepKind::Level) {
             ++h.height_level_steps;
             if (!have_ref_) begin_level(x.p.z(), ekf);
@@ -158,8 +178,12 @@ public:
             level_update(ekf, x, h);
             if (cur_level_ >= 0) note_level_step(cur_level_, x.p.z());
         } else {
-            have_ref_ = false;
-            cur_level_ = -1;
+            // A ramp step keeps the level run (with no level update) until ramp_confirm_steps
+            // of them have come in a row; a stair step ends it at once.
+            if (!ramp || ramp_run_ >= c_.ramp_confirm_steps) {
+                have_ref_ = false;
+                cur_level_ = -1;
+            }
             const S a = dz < S(0) ? -dz : dz;
             if (k == StepKind::StairUp || k == StepKind::StairDown) {
                 ++h.height_stair_steps;
@@ -352,6 +376,7 @@ private:
     bool have_ref_ = false;
     S ref_z_ = S(0), ref_var_ = S(0), start_z_ = S(0);
     S break_run_ = S(0);  // horizontal run of the steps since the last level step, m
+    std::uint32_t ramp_run_ = 0;  // ramp steps in a row (a level run ends at ramp_confirm_steps)
     std::int16_t floor_ = 0;
     S floor_conf_ = S(1);
     StepKind last_kind_ = StepKind::Unknown;
@@ -361,6 +386,9 @@ private:
     S lift_accel_ = S(0), lift_stop_ = S(0);
     S lift_alpha_ = S(0), ema_ = S(0), ride_z0_ = S(0), lift_dz_ = S(0), vint_ = S(0), zint_ = S(0), dt_ = S(0), leak_ = S(1);
     bool riding_ = false, rode_unmatched_ = false;
+    bool ride_step_ = false;  // the step that ends after a ride has the ride's height change
+    static constexpr double kRideFloorEvery_s = 0.25;
+    std::uint32_t ride_floor_n_ = 100;
     std::uint32_t ride_n_ = 0, ride_end_run_ = 0, lift_settle_n_ = 1, lift_max_n_ = 1, lift_min_n_ = 0, stance_n_ = 0;
 };
 
