@@ -24,6 +24,7 @@ namespace {
 
 const char kHelp[] = R"(usage: insole smooth RECORDING -o SMOOTHED.csv [--config PARAMS.json] [--method zupt]
                      [--calib FILE] [--imu-calib FILE] [--checkins FILE] [--causal-csv F]
+                     [--zupt-heading constrained|navigator]
 
 After the mission: run the causal navigator over the whole recording (exactly what 'insole replay'
 does, same options), then a fixed-interval Rauch-Tung-Striebel smoother backwards over its
@@ -43,6 +44,11 @@ uncertainty in m (docs/usage.md#smooth).
                    forward pass stays the causal navigator's
   --causal-csv F   also write the forward (causal) trajectory, identical to 'insole replay -o'
   --chunk N        transitions per recomputed chunk of the backward pass (default 2048)
+  --zupt-heading M what the ZUPTs tell the smoother about the heading: 'constrained' (nothing, as
+                   in the true system: the observability-constrained ZUPT) or 'navigator' (the
+                   navigator's own linearisation, which lends them heading information they do
+                   not have). Default: constrained with check-ins, navigator without
+                   (docs/algorithms.md#smoother-oc)
 
 Prints the forward and backward times, the record's size and the peak resident memory.
 )";
@@ -101,7 +107,8 @@ std::uint32_t method_code(const std::string& m) {
 int run_smooth(const Args& argv) {
     const ParsedArgs args = parse_args(argv, {{"--output", true, "-o"}, {"--config", true}, {"--method", true},
                                               {"--calib", true}, {"--imu-calib", true}, {"--checkins", true},
-                                              {"--causal-csv", true}, {"--chunk", true}});
+                                              {"--causal-csv", true}, {"--chunk", true},
+                                              {"--zupt-heading", true}});
     if (args.help) {
         std::fputs(kHelp, stdout);
         return kExitOk;
@@ -124,6 +131,12 @@ int run_smooth(const Args& argv) {
     if (const auto f = args.value("--calib")) navigator->set_mag_calibration(config::load_mag_calibration(*f));
     smooth::SmootherOptions opt;
     opt.chunk_transitions = static_cast<std::uint32_t>(chunk);
+    opt.observability_constrained = checkins.size() > 0;
+    if (const auto v = args.value("--zupt-heading")) {
+        if (*v != "constrained" && *v != "navigator")
+            throw UsageError("--zupt-heading must be 'constrained' or 'navigator', got '" + *v + "'");
+        opt.observability_constrained = *v == "constrained";
+    }
     smooth::Smoother smoother(cfg, opt);
     navigator->set_filter_observer(&smoother);
     std::unique_ptr<recording::TrajectoryCsvWriter> causal;

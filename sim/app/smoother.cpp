@@ -18,6 +18,7 @@ namespace {
 constexpr int kAtt = State::att.idx;
 constexpr int kPos = State::pos.idx;
 constexpr int kVel = State::vel.idx;
+constexpr int kYaw = kAtt + 2;
 
 void symmetrize(Mat15& P) { P = (0.5 * (P + P.transpose())).eval(); }
 
@@ -28,6 +29,41 @@ void reset_forward(Vec15& m, Mat15& P, const Vec15& dx) {
     m.segment<3>(kAtt) = (G * m.segment<3>(kAtt)).eval();
     P.middleRows<3>(kAtt) = (G * P.middleRows<3>(kAtt)).eval();
     P.middleCols<3>(kAtt) = (P.middleCols<3>(kAtt) * G.transpose()).eval();
+}
+
+// The observability-constrained form of a ZUPT and of a reset (docs/algorithms.md#smoother-oc).
+// Rotating the whole true state about the vertical, u = [e_z; J p; J v; 0; 0] in error-state
+// coordinates (J = [e_z x]), changes no zero-velocity measurement, because v = 0 there. About the
+// nominal, H u = J v_hat != 0 for the ZUPT (v_hat the velocity it corrects), and every reset moves
+// u (p_hat and v_hat jump), so the linearised problem holds heading information the walk does not.
+// H' = H - (H u) e_yaw^T, i.e. a yaw column -J v_hat = J z (z = -v_hat), gives H' u = 0; the reset
+// x <- A (x - dx) with A = G + [0; J dx_p; J dx_v; 0; 0] e_yaw^T maps u before it to u after.
+Eigen::Matrix<double, 3, 15> oc_zupt_h(const Vec3& z) {
+    Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
+    H.block<3, 3>(0, kVel).setIdentity();
+    H(0, kYaw) = -z[1];
+    H(1, kYaw) = z[0];
+    return H;
+}
+
+// A = G_blk + c e_yaw^T, G_blk the navigator's reset; c has four entries (J dx_p, J dx_v), so
+// A P A^T and A^T L A are the navigator's form plus a rank-2 term on the yaw row and column.
+Vec15 oc_reset_column(const Vec15& dx) {
+    Vec15 c = Vec15::Zero();
+    c[kPos] = -dx[kPos + 1];
+    c[kPos + 1] = dx[kPos];
+    c[kVel] = -dx[kVel + 1];
+    c[kVel + 1] = dx[kVel];
+    return c;
+}
+
+// The reset's linear part as a dense matrix (decode_all, for the batch reference), in the
+// navigator's form or the constrained one.
+Mat15 reset_matrix(const Vec15& dx, bool oc) {
+    Mat15 A = Mat15::Identity();
+    A.block<3, 3>(kAtt, kAtt) = reset_jacobian(dx.segment<3>(kAtt));
+    if (oc) A.col(kYaw) += oc_reset_column(dx);
+    return A;
 }
 
 // The adjoint through the reset, backwards: lambda <- G^T lambda, Lambda <- G^T Lambda G.
@@ -122,9 +158,91 @@ void block_update_adjoint(Vec15& l, Mat15& L, const Vec15& m, const Mat15& P, in
     symmetrize(L);
 }
 
+// A reset forward and its adjoint backwards, in the navigator's form or the constrained one.
+void reset_forward(Vec15& m, Mat15& P, const Vec15& dx, bool oc) {
+    if (!oc) return reset_forward(m, P, dx);
+    const Vec15 c = oc_reset_column(dx);
+    const double m_yaw = m[kYaw] - dx[kYaw];
+    // A P A^T = G P G^T + q c^T + c q^T + P_yy c c^T with q = G_blk P e_yaw, from P before.
+    Vec15 q = P.col(kYaw);
+    q.segment<3>(kAtt) = (reset_jacobian(dx.segment<3>(kAtt)) * q.segment<3>(kAtt)).eval();
+    const double pyy = P(kYaw, kYaw);
+    reset_forward(m, P, dx);  // G_blk (m - dx), G_blk P G_blk^T
+    m += c * m_yaw;
+    P += q * c.transpose() + c * q.transpose() + pyy * c * c.transpose();
+    symmetrize(P);
+}
+
+void reset_adjoint(Vec15& l, Mat15& L, const Vec15& dx, bool oc) {
+    if (!oc) return reset_adjoint(l, L, dx);
+    const Vec15 c = oc_reset_column(dx);
+    const Mat3 Gt = reset_jacobian(dx.segment<3>(kAtt)).transpose();
+    // A^T l = G^T l + e_yaw (c^T l); A^T L A = G^T L G + g e_yaw^T + e_yaw g^T + (c^T L c) e_yaw e_yaw^T
+    // with g = G^T (L c).
+    const double cl = c.dot(l);
+    Vec15 g = L * c;
+    const double cLc = c.dot(g);
+    g.segment<3>(kAtt) = (Gt * g.segment<3>(kAtt)).eval();
+    reset_adjoint(l, L, dx);
+    l[kYaw] += cl;
+    L.col(kYaw) += g;
+    L.row(kYaw) += g.transpose();
+    L(kYaw, kYaw) += cLc;
+    symmetrize(L);
+}
+
+// A recorded block update forward and backwards: a ZUPT (a velocity block the navigator applied)
+// in the constrained form when oc, every other one as it was.
+bool constrained_zupt(int block, bool reset, bool oc) { return oc && reset && block == kVel; }
+
+void recorded_block_update(Vec15& m, Mat15& P, int block, const Vec3& z, const Vec3& var, bool reset, bool oc) {
+    if (!constrained_zupt(block, reset, oc)) return block_update(m, P, block, z, var);
+    const Eigen::Matrix<double, 3, 15> H = oc_zupt_h(z);
+    const Vec3 nu = z - H * m;
+    kalman_update<3>(m, P, H, nu, var);
+}
+
+// The adjoint of the constrained ZUPT, H = [0 0 I 0 0] + h e_yaw^T (h = J z): update_adjoint<3>
+// with H's five non-zero columns used directly, L <- L - H^T Y - Y^T H + H^T (Y K + S^-1) H,
+// Y = K^T L.
+void oc_zupt_adjoint(Vec15& l, Mat15& L, const Vec15& m, const Mat15& P, const Vec3& z, const Vec3& var) {
+    const Vec3 h = oc_zupt_h(z).col(kYaw);
+    const Eigen::Matrix<double, 15, 3> PHt = P.middleCols<3>(kVel) + P.col(kYaw) * h.transpose();
+    Mat3 S = PHt.middleRows<3>(kVel) + h * PHt.row(kYaw);
+    S.diagonal() += var;
+    const Eigen::LLT<Mat3> llt(S);
+    if (llt.info() != Eigen::Success) throw std::runtime_error("smoother: innovation covariance not positive definite");
+    const Mat3 Si = llt.solve(Mat3::Identity());
+    const Eigen::Matrix<double, 15, 3> K = PHt * Si;
+    const Vec3 nu = z - m.segment<3>(kVel) - h * m[kYaw];
+    const Vec3 w = K.transpose() * l + Si * nu;  // l <- l - H^T w
+    l.segment<3>(kVel) -= w;
+    l[kYaw] -= h.dot(w);
+    const Eigen::Matrix<double, 3, 15> Y = K.transpose() * L;
+    const Mat3 W = Y * K + Si;
+    L.middleRows<3>(kVel) -= Y;
+    L.row(kYaw) -= h.transpose() * Y;
+    L.middleCols<3>(kVel) -= Y.transpose();
+    L.col(kYaw) -= Y.transpose() * h;
+    L.block<3, 3>(kVel, kVel) += W;
+    L.block<3, 1>(kVel, kYaw) += W * h;
+    L.block<1, 3>(kYaw, kVel) += h.transpose() * W;
+    L(kYaw, kYaw) += h.dot(W * h);
+    symmetrize(L);
+}
+
+void recorded_block_adjoint(Vec15& l, Mat15& L, const Vec15& m, const Mat15& P, int block, const Vec3& z,
+                            const Vec3& var, bool reset, bool oc) {
+    if (!constrained_zupt(block, reset, oc)) return block_update_adjoint(l, L, m, P, block, z, var);
+    oc_zupt_adjoint(l, L, m, P, z, var);
+}
+
 }  // namespace
 
 Mat3 reset_jacobian(const Vec3& dx_att) { return Mat3::Identity() + 0.5 * nav::skew<double>(dx_att); }
+
+Eigen::Matrix<double, 3, 15> constrained_zupt_h(const Vec3& z) { return oc_zupt_h(z); }
+Mat15 constrained_reset(const Vec15& dx) { return reset_matrix(dx, true); }
 
 Smoother::Smoother(const nav::NavConfig& cfg, SmootherOptions opt) : opt_(opt) {
     model_.init(cfg);
@@ -291,8 +409,9 @@ void Smoother::forward(Cursor& c, Vec15& m, Mat15& P, std::vector<Estimate>* kee
     case kBlock: {
         if (keep) keep->push_back({m, P});
         const BlockRec& b = blocks_[c.bl++];
-        block_update(m, P, b.block, Vec3(b.z[0], b.z[1], b.z[2]), Vec3(b.var[0], b.var[1], b.var[2]));
-        if (b.reset) reset_forward(m, P, block_dx(b));
+        recorded_block_update(m, P, b.block, Vec3(b.z[0], b.z[1], b.z[2]), Vec3(b.var[0], b.var[1], b.var[2]),
+                              b.reset != 0, opt_.observability_constrained);
+        if (b.reset) reset_forward(m, P, block_dx(b), opt_.observability_constrained);
         break;
     }
     case kScalar: {
@@ -303,7 +422,7 @@ void Smoother::forward(Cursor& c, Vec15& m, Mat15& P, std::vector<Estimate>* kee
         nu(0) = s.z - h.dot(m);
         r(0) = s.r;
         kalman_update<1>(m, P, h, nu, r);
-        reset_forward(m, P, Eigen::Map<const Vec15>(s.dx));
+        reset_forward(m, P, Eigen::Map<const Vec15>(s.dx), opt_.observability_constrained);
         break;
     }
     case kOutput:
@@ -381,15 +500,15 @@ void Smoother::smooth() {
             }
             case kBlock: {
                 const BlockRec& r = blocks_[--b.bl];
-                if (r.reset) reset_adjoint(lam, Lam, block_dx(r));
+                if (r.reset) reset_adjoint(lam, Lam, block_dx(r), opt_.observability_constrained);
                 const Estimate& e = keep[--ki];
-                block_update_adjoint(lam, Lam, e.m, e.P, r.block, Vec3(r.z[0], r.z[1], r.z[2]),
-                                     Vec3(r.var[0], r.var[1], r.var[2]));
+                recorded_block_adjoint(lam, Lam, e.m, e.P, r.block, Vec3(r.z[0], r.z[1], r.z[2]),
+                                       Vec3(r.var[0], r.var[1], r.var[2]), r.reset != 0, opt_.observability_constrained);
                 break;
             }
             case kScalar: {
                 const ScalarRec& r = scalars_[--b.sc];
-                reset_adjoint(lam, Lam, Eigen::Map<const Vec15>(r.dx));
+                reset_adjoint(lam, Lam, Eigen::Map<const Vec15>(r.dx), opt_.observability_constrained);
                 const Estimate& e = keep[--ki];
                 Eigen::Matrix<double, 1, 1> z, rr;
                 z(0) = r.z;
@@ -452,11 +571,15 @@ void Smoother::decode_all(std::vector<LinearEvent>& out) const {
             const BlockRec& b = blocks_[c.bl++];
             e.kind = LinearEvent::Kind::Update;
             e.rows = 3;
-            e.H.block<3, 3>(0, b.block).setIdentity();
             e.z = Vec3(b.z[0], b.z[1], b.z[2]);
             e.r = Vec3(b.var[0], b.var[1], b.var[2]);
             e.reset = b.reset != 0;
-            if (e.reset) e.dx = block_dx(b);
+            if (constrained_zupt(b.block, e.reset, opt_.observability_constrained)) e.H = oc_zupt_h(e.z);
+            else e.H.block<3, 3>(0, b.block).setIdentity();
+            if (e.reset) {
+                e.dx = block_dx(b);
+                e.G = reset_matrix(e.dx, opt_.observability_constrained);
+            }
             break;
         }
         case kScalar: {
@@ -468,6 +591,7 @@ void Smoother::decode_all(std::vector<LinearEvent>& out) const {
             e.r[0] = s.r;
             e.reset = true;
             e.dx = Eigen::Map<const Vec15>(s.dx);
+            e.G = reset_matrix(e.dx, opt_.observability_constrained);
             break;
         }
         default:

@@ -51,6 +51,11 @@ struct SmootherOptions {
     // least-squares reference can invert Q.
     double pos_process_var_m2_s = 0.0;
     std::uint32_t chunk_transitions = 2048;  // transitions per recomputed chunk of the backward pass
+    // The observability-constrained ZUPT (docs/algorithms.md#smoother-oc): each ZUPT and reset the
+    // navigator applied is taken with the heading direction removed from what it observes, so
+    // that, as in the true system, no zero-velocity update tells the smoother anything about the
+    // heading. false: the navigator's own linearisation exactly (what the batch test checks).
+    bool observability_constrained = false;
 };
 
 // One output row: the nominal state of the navigator's output, replaced by the smoothed one.
@@ -67,6 +72,13 @@ struct SmoothedRow {
 // nominal attitude took C <- pade(dx) C: G = I + [dx x] / 2.
 Mat3 reset_jacobian(const Vec3& dx_att);
 
+// The observability-constrained ZUPT (SmootherOptions::observability_constrained): the ZUPT's H for
+// the innovation z = -v_hat, with H u = 0 for the unobservable rotation about the vertical
+// u = [e_z; J p_hat; J v_hat; 0; 0], and the reset's linear part A, with A u(p, v) = u(p + dx_p,
+// v + dx_v) but for the reset's tilt of e_z.
+Eigen::Matrix<double, 3, 15> constrained_zupt_h(const Vec3& z);
+Mat15 constrained_reset(const Vec15& dx);
+
 // One event of the linearised problem, decoded (for the batch reference of the test).
 struct LinearEvent {
     enum class Kind : std::uint8_t { Init, Transition, Update, Output };
@@ -78,6 +90,7 @@ struct LinearEvent {
     Vec3 z = Vec3::Zero(), r = Vec3::Zero();
     bool reset = false;           //   followed by x <- G (x - dx)
     Vec15 dx = Vec15::Zero();
+    Mat15 G = Mat15::Identity();  //   the reset's linear part (reset_jacobian, or constrained_reset)
     std::size_t row = 0;          // Output: index of the output row
 };
 

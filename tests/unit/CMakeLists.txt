@@ -146,6 +146,11 @@ if(TARGET insole)
   add_test(NAME mag_roc_mall_short
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_roc.sh $<TARGET_FILE:insole> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mag_roc)
   set_tests_properties(mag_roc_mall_short PROPERTIES LABELS "unit;long" TIMEOUT 300)
+  # Two check-ins make the pure-ZUPT office track better with the observability-constrained ZUPT
+  # (issue 23; a 12-minute simulated walk smoothed twice, about 10 s).
+  add_test(NAME smooth_checkins_office
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_smooth_checkins.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/smooth_checkins)
+  set_tests_properties(smooth_checkins_office PROPERTIES LABELS "unit;long" TIMEOUT 300)
   # valgrind memcheck of calibrate and replay (uninitialised reads): label memcheck, which the
   # sanitizer preset leaves out (valgrind cannot run an ASan binary).
   add_test(NAME memcheck_replay_and_calibrate

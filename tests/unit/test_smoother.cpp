@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -93,6 +94,50 @@ TEST(Smoother, PositionFixJacobianMatchesFiniteDifferences) {
     EXPECT_LT((J - H).cwiseAbs().maxCoeff(), 1e-8) << J;
 }
 
+// The observability-constrained ZUPT: rotating the whole state about the vertical, u = [e_z; J p;
+// J v; 0; 0], is invisible to it (H' u = 0, where the navigator's H gives J v) and its reset carries
+// u at the nominal before to u at the nominal after (where the navigator's G leaves J dx over).
+TEST(Smoother, ConstrainedZuptSeesNoRotationAboutTheVertical) {
+    const auto u_at = [](const Vec3& p, const Vec3& v) {
+        const Vec3 ez(0, 0, 1);
+        Vec15 u = Vec15::Zero();
+        u.segment<3>(nav::State::att.idx) = ez;
+        u.segment<3>(nav::State::pos.idx) = ez.cross(p);
+        u.segment<3>(nav::State::vel.idx) = ez.cross(v);
+        return u;
+    };
+    double worst_h = 0, worst_a = 0, nav_h = 0, nav_a = 0;
+    std::srand(7);
+    for (int k = 0; k < 100; ++k) {
+        const Vec3 p = 50.0 * Vec3::Random(), v = 0.05 * Vec3::Random();
+        Vec15 dx = Vec15::Zero();
+        dx.segment<3>(nav::State::pos.idx) = 0.01 * Vec3::Random();
+        dx.segment<3>(nav::State::vel.idx) = -v + 0.001 * Vec3::Random();  // the ZUPT takes v to ~0
+        dx.segment<3>(nav::State::att.idx) = Vec3(1e-3, -1e-3, 0);
+        const Vec15 u = u_at(p, v);
+        const Vec3 z = -v;  // the ZUPT's innovation
+        worst_h = std::max(worst_h, (smooth::constrained_zupt_h(z) * u).norm());
+        Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
+        H.block<3, 3>(0, nav::State::vel.idx).setIdentity();
+        nav_h = std::max(nav_h, (H * u).norm() / v.head<2>().norm());
+        const Vec15 after = u_at(p + dx.segment<3>(nav::State::pos.idx), v + dx.segment<3>(nav::State::vel.idx));
+        Vec15 moved = smooth::constrained_reset(dx) * u - after;
+        moved.segment<3>(nav::State::att.idx).setZero();  // G e_z: the reset's tilt, second order
+        worst_a = std::max(worst_a, moved.norm());
+        Mat15 G = Mat15::Identity();
+        G.block<3, 3>(nav::State::att.idx, nav::State::att.idx) = smooth::reset_jacobian(dx.segment<3>(nav::State::att.idx));
+        Vec15 nav_moved = G * u - after;
+        nav_moved.segment<3>(nav::State::att.idx).setZero();
+        nav_a = std::max(nav_a, nav_moved.norm());
+    }
+    std::printf("H' u max %.2e (navigator's H: |J v| / |v_h| = %.3f); reset: %.2e (navigator's G: %.2e m)\n", worst_h,
+                nav_h, worst_a, nav_a);
+    EXPECT_LT(worst_h, 1e-12);
+    EXPECT_LT(worst_a, 1e-12);
+    EXPECT_GT(nav_h, 0.99) << "the navigator's ZUPT must see the rotation, or this test says nothing";
+    EXPECT_GT(nav_a, 1e-3);
+}
+
 namespace {
 
 synth::WalkParams walk60() {
@@ -157,10 +202,8 @@ BatchResult batch_solve(const std::vector<smooth::LinearEvent>& ev, std::size_t 
             D[j] += M.transpose() * rinv.asDiagonal() * M;
             eta[j] += M.transpose() * rinv.asDiagonal() * y;
             if (e.reset) {
-                Mat15 G = Mat15::Identity();
-                G.block<3, 3>(0, 0) = smooth::reset_jacobian(e.dx.segment<3>(0));
-                A = (G * A).eval();
-                b = G * (b - e.dx);
+                A = (e.G * A).eval();
+                b = e.G * (b - e.dx);
             }
             break;
         }
@@ -242,7 +285,9 @@ BatchResult batch_solve(const std::vector<smooth::LinearEvent>& ev, std::size_t 
 
 // The smoother against a brute-force batch solution of the same linearised problem on a 60 s
 // walk, with a check-in in the middle (so the smoothed mean really moves away from the causal one).
-TEST(Smoother, AgreesWithBatchLeastSquaresWithin1mm) {
+// The smoother against the batch least-squares solution of its own linear problem on the 60 s walk
+// with a check-in at 30 s; `oc`: the observability-constrained ZUPTs and resets.
+static void expect_batch_agreement(bool oc) {
     const synth::WalkParams p = walk60();
     const std::vector<synth::WalkSample> walk = synth::generate_walk(p);
     nav::NavConfig cfg;
@@ -251,6 +296,7 @@ TEST(Smoother, AgreesWithBatchLeastSquaresWithin1mm) {
     smooth::SmootherOptions opt;
     opt.pos_process_var_m2_s = 1e-6;  // so the batch can invert Q (the navigator's has no position noise)
     opt.chunk_transitions = 1000;     // several chunks: the recomputation is exercised
+    opt.observability_constrained = oc;
     smooth::Smoother sm(cfg, opt);
     navi.set_filter_observer(&sm);
     nav::NavOutput<double> out;
@@ -282,8 +328,8 @@ TEST(Smoother, AgreesWithBatchLeastSquaresWithin1mm) {
         max_causal = std::max(max_causal, (causal[i] - pb).norm());
         ++compared;
     }
-    std::printf("smoother vs batch: max %.3g m over %zu rows; causal vs batch: max %.3f m; %zu transitions\n",
-                max_diff, compared, max_causal, sm.transitions());
+    std::printf("%s: smoother vs batch: max %.3g m over %zu rows; causal vs batch: max %.3f m; %zu transitions\n",
+                oc ? "constrained ZUPT" : "navigator form", max_diff, compared, max_causal, sm.transitions());
     EXPECT_GT(compared, 10000u);
     EXPECT_LT(max_diff, 1e-3);
     // Tighter than the issue asks: leaving the reset Jacobian out of the backward pass moves the
@@ -291,6 +337,12 @@ TEST(Smoother, AgreesWithBatchLeastSquaresWithin1mm) {
     EXPECT_LT(max_diff, 1e-5);
     EXPECT_GT(max_causal, 0.05) << "the problem must move the track, or the agreement says nothing";
 }
+
+TEST(Smoother, AgreesWithBatchLeastSquaresWithin1mm) { expect_batch_agreement(false); }
+
+// The same for the constrained form: its rank-2 reset and ZUPT adjoints against the dense H and A
+// of decode_all.
+TEST(Smoother, ConstrainedAgreesWithBatchLeastSquaresWithin1mm) { expect_batch_agreement(true); }
 
 // The smoothed sigma is never above the causal filter's (it sees the same data and the future),
 // and at the last sample, where both have seen everything, they agree.
