@@ -350,9 +350,13 @@ def outdoor(D, wd):
     for r in rows:
         if abs(r['prop']) > abs(r['zupt']) * (1 + TOL) + 1e-9:
             fails.append('%s: proposed %.2f deg worse than pure ZUPT %.2f deg by more than 5 %%' % (r['walk'], r['prop'], r['zupt']))
-        if abs(r['clean']) > abs(r['zupt']) * (1 + TOL) + 1e-9:
-            fails.append('%s: in a clean synthetic field the aid ends %.2f deg off, worse than pure ZUPT %.2f deg by more '
-                         'than 5 %%' % (r['walk'], r['clean'], r['zupt']))
+        # The clean field is made at the bias-free pure-ZUPT attitude, so its reference is that
+        # track's heading (column 4), not the GNSS course: an aid that follows the field moves the
+        # biased track towards it, whichever side of the GNSS course it lies.
+        if abs(r['clean'] - r['zupt_b0']) > abs(r['zupt'] - r['zupt_b0']) * (1 + TOL) + 1e-9:
+            fails.append('%s: in a clean synthetic field the aid ends %.2f deg from the field\'s reference (the bias-free '
+                         'pure ZUPT), further than pure ZUPT %.2f deg by more than 5 %%' % (
+                             r['walk'], r['clean'] - r['zupt_b0'], r['zupt'] - r['zupt_b0']))
     met = [r['walk'] for r in rows if abs(r['prop']) <= 3.0]
     print('within 3 deg of the GNSS course with +%.1f deg/s (proposed): %d of %d (%s)' % (
         BIAS_DPS, len(met), len(rows), ', '.join(met) or '-'))
@@ -360,7 +364,7 @@ def outdoor(D, wd):
         print('FAIL:\n  ' + '\n  '.join(fails))
         return 1
     print('PASS: the proposed aid is never worse than pure ZUPT by more than 5 %% on the straight outdoor walks (%d updates), '
-          'in their field and in a clean synthetic one (%d updates)' % (sum(r['prop_up'] for r in rows),
+          'in their field against the GNSS course and in a clean synthetic one against its reference (%d updates)' % (sum(r['prop_up'] for r in rows),
                                                                         sum(r['clean_up'] for r in rows)))
     return 0
 
