@@ -111,6 +111,18 @@ ParsedArgs parse_args(const std::vector<std::string>& argv, const std::vector<Op
     return out;
 }
 
+namespace {
+constexpr const char* kHeadingMethods[] = {"zupt", "qsf", "iqsf", "proposed"};
+}
+
+std::uint32_t heading_method(const std::string& name) {
+    for (std::uint32_t i = 0; i < 4; ++i)
+        if (name == kHeadingMethods[i]) return i;
+    throw UsageError("unknown method '" + name + "' (zupt, qsf, iqsf, proposed)");
+}
+
+const char* heading_method_name(std::uint32_t code) { return code < 4 ? kHeadingMethods[code] : "?"; }
+
 void expect_positionals(const ParsedArgs& args, std::size_t n, const char* what) {
     if (args.positional.size() < n) throw UsageError(std::string("missing ") + what);
     if (args.positional.size() > n) throw UsageError("unexpected argument '" + args.positional[n] + "'");

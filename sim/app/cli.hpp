@@ -68,4 +68,9 @@ ParsedArgs parse_args(const std::vector<std::string>& argv, const std::vector<Op
 // Exactly `n` positional arguments named in `what` (for the message), else UsageError.
 void expect_positionals(const ParsedArgs& args, std::size_t n, const char* what);
 
+// The heading aid's --method names, as MagConfig::method codes: zupt 0, qsf 1, iqsf 2, proposed 3
+// (UsageError naming the known ones otherwise); and back ("?" for a code out of range).
+std::uint32_t heading_method(const std::string& name);
+const char* heading_method_name(std::uint32_t code);
+
 }  // namespace insole::cli

@@ -327,12 +327,7 @@ int run_crew_sim(const Args& argv) {
     const double pose_hz = args.number("--pose-hz", 50.0);
     if (!(pose_hz > 0.0 && pose_hz <= 400.0)) throw cli::UsageError("--pose-hz must be in (0, 400]");
     const std::string method_name = args.value("--method").value_or("proposed");
-    std::uint32_t method = 0;
-    if (method_name == "zupt") method = 0;
-    else if (method_name == "qsf") method = 1;
-    else if (method_name == "iqsf") method = 2;
-    else if (method_name == "proposed") method = 3;
-    else throw cli::UsageError("unknown method '" + method_name + "' (zupt, qsf, iqsf, proposed)");
+    const std::uint32_t method = cli::heading_method(method_name);
     const std::uint64_t jobs = args.count("--jobs", 2);
     if (jobs < 1 || jobs > 64) throw cli::UsageError("--jobs must be in 1..64");
 

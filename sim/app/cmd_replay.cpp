@@ -42,7 +42,10 @@ the array fusion, configured from the "board" object of its INSOLE_INFO json. Ou
   --config FILE    parameter overrides (see 'insole config --dump'); applied on top of the
                    defaults and of the recording's own "noise" figures
   --method NAME    heading aid at quasi-static stances: zupt (default, none), qsf, iqsf, proposed
-  --calib FILE     magnetometer calibration of 'insole calibrate' (identity without it)
+  --calib FILE     magnetometer calibration of 'insole calibrate'; 'identity': the raw field. Without
+                   it a heading aid runs only on a recording whose magnetometer is calibrated at the
+                   source (descriptor mag_calibration.factory); otherwise it is switched off, said so
+                   in the summary, and the track is pure ZUPT's
   --detector-csv F per-stance magnetic features and detector decisions, one row per stance with
                    magnetic data: t,x,y,valid,psi_mag,psi_gyro,psi_ins,incl,mag_ut,glrt,qsf,iqsf,
                    proposed,applied,innovation,nis,suspended (radians, uT; x,y NED metres;
@@ -363,14 +366,6 @@ nav::NavConfig build_config(const recording::RecordingReader& reader, const std:
     return cfg;
 }
 
-std::uint32_t check_method(const std::string& method) {
-    if (method == "zupt") return 0;
-    if (method == "qsf") return 1;
-    if (method == "iqsf") return 2;
-    if (method == "proposed") return 3;
-    throw cli::UsageError("unknown method '" + method + "' (zupt, qsf, iqsf, proposed)");
-}
-
 void print_warnings(const recording::ReadReport& rep) {
     const std::size_t shown = std::min(rep.problems.size(), kMaxWarningsShown);
     for (std::size_t i = 0; i < shown; ++i) std::fprintf(stderr, "insole replay: warning: %s\n", rep.problems[i].c_str());
@@ -517,15 +512,16 @@ int run_replay(const Args& argv) {
         throw cli::UsageError("--wearer and --foot need --lcm");
     }
     if (const auto f = args.value("--candump-out")) extras.candump = std::make_unique<CandumpSink>(*f);
-    const std::uint32_t method = check_method(args.value("--method").value_or("zupt"));
-    const nav::MagCalibration<double> cal =
-        args.value("--calib") ? config::load_mag_calibration(*args.value("--calib")) : nav::MagCalibration<double>{};
+    const std::uint32_t method = cli::heading_method(args.value("--method").value_or("zupt"));
     if (args.flag("--float") && args.flag("--double")) throw cli::UsageError("--float and --double exclude each other");
     const bool use_float = args.flag("--float");
 
     recording::RecordingReader reader(path);
     nav::NavConfig cfg = build_config(reader, path, args.value("--config"));
     if (args.value("--method")) cfg.mag.method = method;
+    const config::MagCalibrationChoice mag =
+        config::choose_mag_calibration(args.value("--calib"), reader.info().json, path + ": INSOLE_INFO json", cfg);
+    const nav::MagCalibration<double>& cal = mag.cal;
     for (const std::string& w : config::rate_warnings(cfg, reader.info().nominal_rate_hz, path)) config::warn(w);
     recording::TrajectoryCsvWriter csv(csv_path);
     DetectorCsv det(args.value("--detector-csv").value_or(""));
@@ -566,10 +562,15 @@ int run_replay(const Args& argv) {
         const bool ok = std::fwrite(text.data(), 1, text.size(), out) == text.size();
         if (std::fclose(out) != 0 || !ok) throw std::runtime_error(*f + ": write failed");
     }
+    if (mag.aid_off)
+        std::fprintf(stderr, "insole replay: heading aid %s: 0 detections, 0 updates: %s\n",
+                     cli::heading_method_name(mag.requested_method), mag.note.c_str());
+    else if (!mag.note.empty() && cfg.mag.method != 0)
+        std::fprintf(stderr, "insole replay: %s\n", mag.note.c_str());
     if (cfg.mag.method != 0)
         std::fprintf(stderr, "insole replay: heading aid %s: %u stances with magnetic features, %u missing, %u implausible "
                      "|m|, %u detections, %u updates, %u rejected by the gate, %u suspended (%u suspensions by the "
-                     "consistency test)%s\n", args.value("--method")->c_str(),
+                     "consistency test)%s\n", cli::heading_method_name(cfg.mag.method),
                      res.health.mag_stances, res.health.mag_stances_missing, res.health.mag_rejected_magnitude,
                      res.health.heading_detections, res.health.heading_updates, res.health.heading_rejected_gate,
                      res.health.heading_suspended, res.health.heading_suspensions,

@@ -37,7 +37,8 @@ uncertainty in m (docs/usage.md#smooth).
   -o, --output F   smoothed trajectory
   --config FILE    parameter overrides, as 'insole replay'
   --method NAME    heading aid of the forward pass: zupt (default), qsf, iqsf, proposed
-  --calib FILE     magnetometer calibration of 'insole calibrate'
+  --calib FILE     magnetometer calibration of 'insole calibrate'; 'identity': the raw field (without
+                   it a heading aid needs a recording calibrated at the source, as in replay)
   --imu-calib FILE per-IMU calibration of the array fusion (raw recordings)
   --checkins FILE  known points (t_s,north_m,east_m,down_m,sigma_n_m,sigma_e_m,sigma_d_m,label,
                    docs/usage.md#check-ins): position measurements of the smoother only; the
@@ -95,13 +96,6 @@ void write_smoothed(const std::string& path, const std::deque<smooth::SmoothedRo
     if (std::fclose(f) != 0 || !ok) throw std::runtime_error(path + ": write failed");
 }
 
-std::uint32_t method_code(const std::string& m) {
-    const char* const names[] = {"zupt", "qsf", "iqsf", "proposed"};
-    for (std::uint32_t i = 0; i < 4; ++i)
-        if (m == names[i]) return i;
-    throw UsageError("unknown method '" + m + "' (zupt, qsf, iqsf, proposed)");
-}
-
 }  // namespace
 
 int run_smooth(const Args& argv) {
@@ -126,9 +120,13 @@ int run_smooth(const Args& argv) {
     nav::NavConfig cfg;
     config::apply_recording_noise(drv.reader().info().json, path + ": INSOLE_INFO json", cfg);
     if (const auto f = args.value("--config")) config::apply_config_file(*f, cfg);
-    if (const auto m = args.value("--method")) cfg.mag.method = method_code(*m);
+    if (const auto m = args.value("--method")) cfg.mag.method = heading_method(*m);
+    const config::MagCalibrationChoice mag =
+        config::choose_mag_calibration(args.value("--calib"), drv.reader().info().json, path + ": INSOLE_INFO json", cfg);
+    if (!mag.note.empty() && (mag.aid_off || cfg.mag.method != 0))
+        std::fprintf(stderr, "insole smooth: %s\n", mag.note.c_str());
     auto navigator = std::make_unique<nav::Navigator<double>>(cfg, drv.reader().info().nominal_rate_hz);
-    if (const auto f = args.value("--calib")) navigator->set_mag_calibration(config::load_mag_calibration(*f));
+    navigator->set_mag_calibration(mag.cal);
     smooth::SmootherOptions opt;
     opt.chunk_transitions = static_cast<std::uint32_t>(chunk);
     opt.observability_constrained = checkins.size() > 0;

@@ -383,6 +383,38 @@ nav::MagCalibration<double> parse_mag_calibration(const std::string& text, const
     return c;
 }
 
+bool recording_mag_factory_calibrated(const std::string& info_json, const std::string& source) {
+    if (info_json.empty()) return false;
+    const json j = parse(info_json, source);
+    const auto it = j.is_object() ? j.find("mag_calibration") : j.end();
+    if (it == j.end()) return false;
+    const auto f = it->is_object() ? it->find("factory") : it->end();
+    if (f == it->end() || !f->is_boolean())
+        throw ConfigError(source + ": \"mag_calibration\" must be an object {\"factory\": true|false}");
+    return f->get<bool>();
+}
+
+MagCalibrationChoice choose_mag_calibration(const std::optional<std::string>& calib, const std::string& info_json,
+                                            const std::string& source, nav::NavConfig& cfg) {
+    MagCalibrationChoice c;
+    c.requested_method = cfg.mag.method;
+    if (calib && *calib != "identity") {
+        c.cal = load_mag_calibration(*calib);
+        return c;
+    }
+    if (calib) {
+        c.note = "magnetometer: the raw field (--calib identity)";
+    } else if (recording_mag_factory_calibrated(info_json, source)) {
+        c.note = "magnetometer: calibrated at the source (the recording's mag_calibration.factory)";
+    } else if (cfg.mag.method != 0) {
+        cfg.mag.method = 0;
+        c.aid_off = true;
+        c.note = "heading aid off: no magnetometer calibration (give --calib CALIB.json from 'insole calibrate', or "
+                 "--calib identity for the raw field); the track is pure ZUPT's";
+    }
+    return c;
+}
+
 nav::MagCalibration<double> load_mag_calibration(const std::string& path) {
     std::ifstream in(path);
     if (!in) throw ConfigError(path + ": cannot open the calibration file");

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -43,5 +44,22 @@ inline constexpr const char* kMagCalibFormat = "insole-magcal/1";
 nav::MagCalibration<double> parse_mag_calibration(const std::string& text, const std::string& source);
 // Read the file and parse it (ConfigError also when it cannot be opened).
 nav::MagCalibration<double> load_mag_calibration(const std::string& path);
+
+// The field the heading aid reads, for `insole replay` and `insole smooth` (`calib`: their
+// --calib value). A file: that calibration. "identity": the raw field, on purpose. None: the raw
+// field when the recording says its magnetometer is calibrated at the source (info json
+// "mag_calibration": {"factory": true}, from the descriptor); otherwise a heading aid in `cfg`
+// (mag.method) is switched off, so that an uncalibrated field (hard iron of tens of uT on the
+// simulated boards) never turns the track: the aid degrades to pure ZUPT and `note` says so.
+struct MagCalibrationChoice {
+    nav::MagCalibration<double> cal{};
+    std::uint32_t requested_method = 0;  // mag.method before the choice
+    bool aid_off = false;                // switched off here: no calibration
+    std::string note;                    // what the summary says about the field, "" for a file
+};
+MagCalibrationChoice choose_mag_calibration(const std::optional<std::string>& calib, const std::string& info_json,
+                                            const std::string& source, nav::NavConfig& cfg);
+// The info json's "mag_calibration": {"factory": bool} (false when absent or the json empty).
+bool recording_mag_factory_calibrated(const std::string& info_json, const std::string& source);
 
 }  // namespace insole::config

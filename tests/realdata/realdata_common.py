@@ -183,13 +183,15 @@ def detector_sigmas():
 def mag_compare(rec, wd, zupt_traj, metric, methods=('proposed', 'qsf', 'iqsf')):
     """Each heading aid against pure ZUPT on one recording, with a calibration made by
     `insole calibrate` from the recording's own stances. Where the calibration is refused, the aid
-    is replayed uncalibrated, which is what a user who replays `--method proposed` then gets.
+    is replayed on the raw field (--calib identity): a user who replays `--method proposed` then
+    gets pure ZUPT (the aid is switched off without a calibration), so the raw-field replay is the
+    harder check of the detector, which must refuse the stances of an uncalibrated field itself.
     metric(traj) -> figure, lower is better. Returns a row dict."""
     calib, why = calibrate(rec, wd)
     base = metric(zupt_traj)
     row = {'zupt': base, 'calibration': 'ok' if calib else 'refused', 'calib_note': why}
     for m in methods:
-        traj, det, aid = replay_method(rec, wd, m, calib, tag=None if calib else m + '.uncal')
+        traj, det, aid = replay_method(rec, wd, m, calib or 'identity', tag=None if calib else m + '.uncal')
         row[m] = metric(traj)
         row[m + '_aid'] = aid
         if not aid:

@@ -5,7 +5,7 @@ import/replay errors or NaN). Also fails unless the replay's "start was not stil
 starts of trials 31 and 36.
 
 --mag: also the magnetic heading aids against pure ZUPT on every trial with GCPs (calibrated from
-the trial's own stances, replayed uncalibrated where the calibration is refused); fails when the proposed method is worse than pure ZUPT by more than 5 %
+the trial's own stances, replayed on the raw field, --calib identity, where the calibration is refused); fails when the proposed method is worse than pure ZUPT by more than 5 %
 on any trial. --mag-better: also fails unless it is better on average. --mag-all: qsf and iqsf
 too (not in the ctest, to keep it short)."""
 import glob

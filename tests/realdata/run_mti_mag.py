@@ -213,7 +213,7 @@ def field(D, wd):
         rec = recs[stem]
         calib, why = calibrate(rec, wd, method=None)
         tz, dz, _, dzp = replay(rec, 'zupt')
-        tp, _, up, _ = replay(rec, 'proposed', 'proposed', calib)  # uncalibrated where refused
+        tp, _, up, _ = replay(rec, 'proposed', 'proposed', calib)  # the factory-calibrated field where refused
         cj, fi = session_iron(stem, iron_windows, wd)
         ti, di, ui, _ = replay(rec, 'iron', 'proposed', cj)
         r = {'recording': stem, 'calibration': 'ok' if calib else short_reason(why), 'updates': up, 'iron_updates': ui,

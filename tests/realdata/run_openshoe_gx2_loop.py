@@ -2,7 +2,7 @@
 """OpenShoe GX2 loop: start-to-end horizontal distance <= 0.3 % of distance walked.
 
 --mag: instead, the magnetic heading aids against pure ZUPT on the loop closure (calibrated from
-the recording's own stances, replayed uncalibrated where the calibration is refused); fails when the proposed method is worse than pure ZUPT by more than
+the recording's own stances, replayed on the raw field, --calib identity, where the calibration is refused); fails when the proposed method is worse than pure ZUPT by more than
 5 %. --mag-better: also fails unless it is better."""
 import os
 import sys

@@ -2,7 +2,7 @@
 """x-IMU: imports and replays without error/NaN; prints straight-line heading stability and climb.
 
 --mag: also the magnetic heading aids against pure ZUPT (calibrated from the recording's own
-stances, replayed uncalibrated where the calibration is refused); fails when the proposed method makes the straight line's stride-heading
+stances, replayed on the raw field, --calib identity, where the calibration is refused); fails when the proposed method makes the straight line's stride-heading
 std worse than pure ZUPT's by more than 5 % (large uncalibrated hard iron, disturbed field)."""
 import os
 import sys

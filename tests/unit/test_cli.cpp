@@ -129,6 +129,18 @@ TEST(Cli, MethodsAreCheckedByName) {
         const RunResult r = run_cli("replay '" + rec + "' -o '" + temp_path("t.csv") + "' --method " + m);
         EXPECT_EQ(r.exit_code, 0) << m << ": " << r.stderr_text;
     }
+    // No calibration and a recording not calibrated at the source: the aid is switched off, said so
+    // with the counts the summary always has; a method from --config alone is named too.
+    const RunResult off = run_cli("replay '" + rec + "' -o '" + temp_path("t.csv") + "' --method iqsf");
+    EXPECT_TRUE(has_substr(off.stderr_text, "heading aid iqsf: 0 detections, 0 updates: heading aid off: no magnetometer calibration"));
+    {
+        std::ofstream(temp_path("m.json")) << R"({"mag": {"method": 3}})";
+        const RunResult cfg_only =
+            run_cli("replay '" + rec + "' -o '" + temp_path("t.csv") + "' --config '" + temp_path("m.json") + "' --calib identity");
+        EXPECT_EQ(cfg_only.exit_code, 0) << cfg_only.stderr_text;
+        EXPECT_TRUE(has_substr(cfg_only.stderr_text, "heading aid proposed: ")) << cfg_only.stderr_text;
+        EXPECT_TRUE(has_substr(cfg_only.stderr_text, "magnetometer: the raw field (--calib identity)"));
+    }
     const RunResult bad = run_cli("replay '" + rec + "' -o '" + temp_path("t.csv") + "' --method ekf");
     EXPECT_EQ(bad.exit_code, 2);
     EXPECT_NE(bad.stderr_text.find("ekf"), std::string::npos) << bad.stderr_text;

@@ -126,6 +126,50 @@ TEST(ConfigJson, RecordingNoiseOverridesOnlyNoise) {
 }
 
 
+// The heading aid's field (issue 22, "the aid must degrade to pure ZUPT"): without --calib it runs
+// only on a field calibrated at the source; otherwise it is switched off and says so.
+TEST(ConfigJson, HeadingAidWithoutCalibrationIsSwitchedOffUnlessTheSourceCalibrated) {
+    const std::string src = "rec.lcm: INSOLE_INFO json";
+    nav::NavConfig cfg;
+    cfg.mag.method = 3;
+    config::MagCalibrationChoice c = config::choose_mag_calibration(std::nullopt, "{}", src, cfg);
+    EXPECT_TRUE(c.aid_off);
+    EXPECT_EQ(c.requested_method, 3u);
+    EXPECT_EQ(cfg.mag.method, 0u);
+    EXPECT_TRUE(has_substr(c.note, "heading aid off: no magnetometer calibration"));
+    EXPECT_TRUE(has_substr(c.note, "--calib identity"));
+
+    cfg.mag.method = 3;
+    c = config::choose_mag_calibration(std::nullopt, R"({"mag_calibration": {"factory": true}})", src, cfg);
+    EXPECT_FALSE(c.aid_off);
+    EXPECT_EQ(cfg.mag.method, 3u);
+    EXPECT_TRUE(has_substr(c.note, "calibrated at the source"));
+
+    c = config::choose_mag_calibration(std::optional<std::string>("identity"), "{}", src, cfg);
+    EXPECT_FALSE(c.aid_off);
+    EXPECT_EQ(cfg.mag.method, 3u);
+    EXPECT_TRUE(has_substr(c.note, "raw field"));
+    EXPECT_EQ(c.cal.offset2, nav::MagCalibration<double>{}.offset2);
+
+    cfg.mag.method = 0;  // pure ZUPT: nothing to switch off, nothing to say
+    c = config::choose_mag_calibration(std::nullopt, R"({"mag_calibration": {"factory": false}})", src, cfg);
+    EXPECT_FALSE(c.aid_off);
+    EXPECT_TRUE(c.note.empty()) << c.note;
+
+    try {
+        config::choose_mag_calibration(std::nullopt, R"({"mag_calibration": {"factory": "yes"}})", src, cfg);
+        FAIL() << "no exception";
+    } catch (const ConfigError& e) {
+        EXPECT_TRUE(has_substr(e.what(), src + ": \"mag_calibration\" must be an object"));
+    }
+    try {  // a named file that is not there: its own error, not a silent identity
+        config::choose_mag_calibration(std::optional<std::string>(temp_path("missing.json")), "{}", src, cfg);
+        FAIL() << "no exception";
+    } catch (const ConfigError& e) {
+        EXPECT_TRUE(has_substr(e.what(), "missing.json: cannot open the calibration file"));
+    }
+}
+
 // ---- Ranges (issue 20 part 5): the one table, sim/app/param_ranges.json ----------------------
 
 // Captures the warnings for one test; the default sink prints to stderr.

@@ -141,7 +141,7 @@ TEST(WorldThroughEmulator, ReplayOfBothPathsAgrees) {
     const auto replay = [](const std::string& tag, const std::string& method) {
         const std::string csv = temp_path(tag + "_" + method + ".csv");
         const std::string cmd = std::string("'") + INSOLE_CLI_PATH + "' replay '" + temp_path(tag + ".lcm") + "' -o '" +
-                                csv + "' --method " + method + " >/dev/null 2>&1";
+                                csv + "' --method " + method + " --calib identity >/dev/null 2>&1";
         EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
         return csv;
     };

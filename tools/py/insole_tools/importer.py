@@ -144,6 +144,15 @@ def validate_descriptor(d, where):
         if 'prior_rad_s' in gb and not _is_num(gb['prior_rad_s']):
             fail('%s: descriptor gyro_bias "prior_rad_s" must be a finite number (got %s)' % (
                 where, json.dumps(gb['prior_rad_s'])[:80]))
+    if 'mag_calibration' in d:
+        mc = d['mag_calibration']
+        if not isinstance(mc, dict) or not isinstance(mc.get('factory'), bool):
+            bad('mag_calibration', 'an object with "factory": true or false')
+        for k in mc:
+            if k not in ('factory', 'notes'):
+                fail('%s: unknown descriptor mag_calibration key "%s" (known: factory, notes)' % (where, k))
+        if mc['factory'] and d.get('columns', {}).get('mag') is None:
+            fail('%s: descriptor mag_calibration "factory": true, but columns "mag" is null (no magnetometer)' % where)
     for key in ('policy', 'checks', 'mat', 'file_overrides', 'truth', 'scoring'):
         if key in d and not isinstance(d[key], dict):
             bad(key, 'an object')
@@ -666,6 +675,9 @@ def import_file(path, desc, out_path, truth_path=None, quiet=False):
         'body_frame': 'x toe, y right, z down; SI units (m/s^2, rad/s, uT)',
         'noise': desc['noise'],
         'gyro_bias': gyro_bias_prior(desc),
+        # The magnetometer's field calibrated at the source (factory hard/soft iron): a heading
+        # aid may run on it without 'insole calibrate' (insole replay --calib, docs/usage.md).
+        'mag_calibration': {'factory': bool(desc.get('mag_calibration', {}).get('factory', False))},
         'axis_notes': desc.get('axis_notes', ''),
         'import': report,
         'truth': truth_meta,
