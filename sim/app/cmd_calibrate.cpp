@@ -23,9 +23,17 @@
 namespace insole::cli {
 namespace {
 
+// --max-heading-error-deg's default: chosen by two-fold cross-validation on simulated calibration
+// loops, seeds 1-5 against 6-10, clean and in the four magnetic environments
+// (docs/results.md#calibration-heading-gate): every clean-field ellipse fit leaves at most 0.29 deg,
+// every fit in a disturbed environment at least 1.34 deg, and 1.34 deg already made the aided
+// office and mall tracks worse than pure ZUPT. Each fold's midpoint (0.63, 0.78 deg) classifies
+// the other fold without error; the default lies between them.
+constexpr double kMaxHeadingErrorDeg = 0.7;
+
 const char kHelp[] = R"(usage: insole calibrate RECORDING -o CALIB.json [--method paper|ellipse|ellipsoid]
                         [--config PARAMS.json] [--min-coverage-deg D] [--min-stances N]
-                        [--max-residual-pct P] [--truth TRUTH.csv]
+                        [--max-residual-pct P] [--max-heading-error-deg E] [--truth TRUTH.csv]
 
 Magnetometer calibration from a calibration walk (a loop turning 15-35 deg per step so the stance
 headings cover the circle). The navigator (ZUPT only) finds the stance phases; each stance's mean
@@ -43,9 +51,12 @@ the fit is bad: the RMS radial residual of the calibrated horizontal field about
 exceeds --max-residual-pct (default 10) percent of that radius (a disturbed field, or a sensor
 whose distortion is not an ellipse): calibrate away from steel floors (outdoors, or on a wooden
 or tiled floor away from columns) and replay without --calib until then (the aid then has to
-rely on its detector alone). The quality is printed as the heading error the calibration will
-leave per stance: atan(residual / radius), a disturbance moving the field across its circle as
-much as along it.
+rely on its detector alone). It also refuses when the calibrated stance headings leave the gyro
+headings by more than --max-heading-error-deg (default 0.7) deg RMS about their mean: over a walk
+of a minute the gyro is good to a fraction of a degree, so that spread is the heading error the
+calibration will leave, the part no estimated heading offset removes (on simulated loops it
+matches the error against the true heading to 0.1 deg). A fit in a disturbed building can leave
+1.3-7.6 deg there with a radial residual under 4 %; calibrate outdoors or in a clean room. Without an accepted calibration 'insole replay --method ...' switches the aid off.
 
   -o, --output FILE   calibration JSON (read by 'insole replay --calib')
   --config FILE       navigator parameters (e.g. mag.declination_rad, mag.level_with_ekf)
@@ -116,12 +127,30 @@ void refit_without_outliers(std::vector<nav::Vec2<double>>& pts, std::uint64_t m
     cal = c2;
 }
 
+// RMS of wrap(mag - gyro - c) over the stances, c their circular mean, in degrees.
+double gyro_referenced_heading_error_deg(const std::vector<double>& mag, const std::vector<double>& gyro) {
+    double sx = 0, sy = 0;
+    for (std::size_t i = 0; i < mag.size(); ++i) {
+        const double d = nav::wrap_pi(mag[i] - gyro[i]);
+        sx += std::cos(d);
+        sy += std::sin(d);
+    }
+    const double c = std::atan2(sy, sx);
+    double ss = 0;
+    for (std::size_t i = 0; i < mag.size(); ++i) {
+        const double e = nav::wrap_pi(mag[i] - gyro[i] - c);
+        ss += e * e;
+    }
+    return mag.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(mag.size())) * 180.0 / nav::kPi;
+}
+
 }  // namespace
 
 int run_calibrate(const Args& argv) {
     const cli::ParsedArgs args = cli::parse_args(argv, {{"--output", true, "-o"}, {"--method", true}, {"--config", true},
                                                         {"--min-coverage-deg", true}, {"--min-stances", true},
-                                                        {"--max-residual-pct", true}, {"--truth", true}});
+                                                        {"--max-residual-pct", true}, {"--max-heading-error-deg", true},
+                                                        {"--truth", true}});
     if (args.help) {
         std::fputs(kHelp, stdout);
         return cli::kExitOk;
@@ -136,6 +165,8 @@ int run_calibrate(const Args& argv) {
     const std::uint64_t min_stances = args.count("--min-stances", 20);
     const double max_res_pct = args.number("--max-residual-pct", 10.0);
     if (!(max_res_pct > 0)) throw cli::UsageError("--max-residual-pct must be positive");
+    const double max_head_deg = args.number("--max-heading-error-deg", kMaxHeadingErrorDeg);
+    if (!(max_head_deg > 0)) throw cli::UsageError("--max-heading-error-deg must be positive");
 
     ReplayDriver<double> drv(path, 0.0);
     nav::NavConfig cfg;
@@ -188,7 +219,7 @@ int run_calibrate(const Args& argv) {
 
     // Residuals: the calibrated horizontal field should be a circle. For the spatial fit the
     // points are re-levelled through the navigator again (third pass) with the calibration.
-    std::vector<double> radius, head_cal, head_raw, times;
+    std::vector<double> radius, head_cal, head_raw, head_gyro, times;
     {
         ReplayDriver<double> d3(path, 0.0);
         nav::Navigator<double> nv(cfg, d3.reader().info().nominal_rate_hz);
@@ -200,6 +231,7 @@ int run_calibrate(const Args& argv) {
             if (!(raw >= cfg.mag.min_field_ut && raw <= cfg.mag.max_field_ut)) continue;
             radius.push_back(out.mag_levelled.head<2>().norm());
             head_cal.push_back(out.mag_heading);
+            head_gyro.push_back(out.gyro_heading);
             const nav::Vec2<double> p = k < pts.size() ? pts[k] : nav::Vec2<double>::Zero();
             head_raw.push_back(nav::wrap_pi(std::atan2(-p.y(), p.x()) + cfg.mag.declination_rad));
             times.push_back(static_cast<double>(out.t_us) * 1e-6);
@@ -218,6 +250,20 @@ int run_calibrate(const Args& argv) {
                       "bad fit: RMS radial residual %.2f uT is %.1f %% of the fitted radius %.2f uT (limit %.1f %%, "
                       "--max-residual-pct): the field is disturbed or not an ellipse",
                       rres, res_pct, rmean, max_res_pct);
+        throw std::runtime_error(path + ": refusing to calibrate: " + why);
+    }
+
+    // The heading error the calibration leaves, against the gyro: over a walk of a minute the gyro
+    // heading is good to a fraction of a degree, so the spread of (calibrated magnetic - gyro)
+    // heading about its mean is the calibration's heading-dependent error, the part no estimated
+    // offset removes (the mean is the offset: declination plus what the calibration rotates).
+    const double head_err = gyro_referenced_heading_error_deg(head_cal, head_gyro);
+    if (!(head_err <= max_head_deg)) {
+        std::snprintf(why, sizeof why,
+                      "the calibrated heading leaves the gyro's by %.2f deg RMS (limit %.2f deg, --max-heading-error-deg; "
+                      "radial residual %.1f %%): the field of the calibration walk is disturbed; the heading aid would "
+                      "follow it",
+                      head_err, max_head_deg, res_pct);
         throw std::runtime_error(path + ": refusing to calibrate: " + why);
     }
 
@@ -244,6 +290,7 @@ int run_calibrate(const Args& argv) {
     j["radius_residual_rms_ut"] = rres;
     j["radius_residual_pct"] = res_pct;
     j["expected_heading_error_deg"] = std::atan2(rres, rmean) * 180.0 / nav::kPi;
+    j["gyro_heading_error_deg"] = head_err;
     j["recording"] = path;
     std::string truth_text;
     if (const auto tp = args.value("--truth")) {
@@ -270,11 +317,11 @@ int run_calibrate(const Args& argv) {
     if (!f) throw std::runtime_error(out_path + ": cannot write");
     std::fprintf(stderr,
                  "insole calibrate: %s: method %s%s, %zu stances, coverage %.0f deg, offset %s uT, a %.2f b %.2f uT, angle "
-                 "%.3f rad, radius %.2f uT residual %.3f uT RMS (%.1f %%): expected heading error %.1f deg RMS per "
-                 "stance%s\n",
+                 "%.3f rad, radius %.2f uT residual %.3f uT RMS (%.1f %%): heading error against the gyro %.2f deg RMS "
+                 "per stance (what the heading aid is left with once its offset is learnt)%s\n",
                  out_path.c_str(), method.c_str(), args.value("--method") ? "" : " (the default)", n_stances, coverage,
                  j["offset_ut"].dump().c_str(), cal.a, cal.b, cal.alpha, rmean, rres, res_pct,
-                 j["expected_heading_error_deg"].get<double>(), truth_text.c_str());
+                 head_err, truth_text.c_str());
     return cli::kExitOk;
 }
 

@@ -353,7 +353,8 @@ nav::MagCalibration<double> parse_mag_calibration(const std::string& text, const
     // The keys 'insole calibrate' writes; anything else is a typo or another file.
     static const char* const kKnown[] = {"format", "kind", "offset_ut", "matrix", "method", "a_ut", "b_ut", "angle_rad",
                                          "stances", "samples", "heading_coverage_deg", "horizontal_radius_ut",
-                                         "radius_residual_rms_ut", "radius_residual_pct", "expected_heading_error_deg", "recording",
+                                         "radius_residual_rms_ut", "radius_residual_pct", "expected_heading_error_deg",
+                                         "gyro_heading_error_deg", "recording",
                                          "truth_heading_error"};
     for (auto it = j.begin(); it != j.end(); ++it)
         if (std::find(std::begin(kKnown), std::end(kKnown), it.key()) == std::end(kKnown))

@@ -166,4 +166,10 @@ if(TARGET insole)
   add_test(NAME mag_calibration_residual_gate
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mag_calib_gate.sh $<TARGET_FILE:insole> ${CMAKE_CURRENT_BINARY_DIR}/mag_calib_gate)
   set_tests_properties(mag_calibration_residual_gate PROPERTIES LABELS unit TIMEOUT 120)
+  # tools/calib-gate on two seeds: the heading error against the gyro tracks the true one, and the
+  # gate each seed chooses keeps the other seed's clean fit and refuses its four disturbed ones.
+  add_test(NAME calib_gate_two_folds
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_calib_gate.sh ${PROJECT_SOURCE_DIR}/tools/calib-gate ${CMAKE_CURRENT_BINARY_DIR}/calib_gate)
+  set_tests_properties(calib_gate_two_folds PROPERTIES LABELS unit TIMEOUT 120
+    ENVIRONMENT "INSOLE=$<TARGET_FILE:insole>;INSOLE_PYTHON=${INSOLE_PYTHON}")
 endif()
