@@ -474,9 +474,12 @@ struct Walk {
     }
 };
 
+// The update's mechanics from the first fix: the consistency fall-back (on by default, its first
+// 16 fixes only tested) is off here and has its own test below.
 nav::NavConfig cfg_with(std::uint32_t method) {
     nav::NavConfig c;
     c.mag.method = method;
+    c.mag.consistency_window = 0;
     return c;
 }
 

@@ -132,10 +132,12 @@ struct MagConfig {
     // consistency_window fixes (0 = off, at most kMaxConsistencyWindow) the aid is suspended when
     // their mean q exceeds consistency_suspend and resumes when it falls below consistency_resume.
     // Suspended, a fix changes neither the EKF nor the offset; the first K fixes are only tested.
-    // Off by default; tools/configs/heading_consistency.json turns it on with K = 16, the values
-    // below fitted on the quiet office's seeds 1-5 and reported on 6-10
-    // (docs/results.md#heading-consistency).
-    std::uint32_t consistency_window = 0;
+    // The values were fitted on the quiet office's seeds 1-5 (docs/results.md#heading-consistency).
+    // On by default (K = 16) since the environments' sweep with clean-field calibrations
+    // (docs/results.md#new-user-path): on seeds 1-5 the aid without it was 12-15 % worse than pure
+    // ZUPT in the indoor preset (a few stances pass the GLRT there and each one turns the track),
+    // with it 0 %; reported on seeds 6-10.
+    std::uint32_t consistency_window = 16;
     double consistency_sigma_rad = 2.0 * kPi / 180.0;
     double consistency_suspend = 4.0;
     double consistency_resume = 2.0;
