@@ -127,23 +127,6 @@ void refit_without_outliers(std::vector<nav::Vec2<double>>& pts, std::uint64_t m
     cal = c2;
 }
 
-// RMS of wrap(mag - gyro - c) over the stances, c their circular mean, in degrees.
-double gyro_referenced_heading_error_deg(const std::vector<double>& mag, const std::vector<double>& gyro) {
-    double sx = 0, sy = 0;
-    for (std::size_t i = 0; i < mag.size(); ++i) {
-        const double d = nav::wrap_pi(mag[i] - gyro[i]);
-        sx += std::cos(d);
-        sy += std::sin(d);
-    }
-    const double c = std::atan2(sy, sx);
-    double ss = 0;
-    for (std::size_t i = 0; i < mag.size(); ++i) {
-        const double e = nav::wrap_pi(mag[i] - gyro[i] - c);
-        ss += e * e;
-    }
-    return mag.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(mag.size())) * 180.0 / nav::kPi;
-}
-
 }  // namespace
 
 int run_calibrate(const Args& argv) {
@@ -257,7 +240,9 @@ int run_calibrate(const Args& argv) {
     // heading is good to a fraction of a degree, so the spread of (calibrated magnetic - gyro)
     // heading about its mean is the calibration's heading-dependent error, the part no estimated
     // offset removes (the mean is the offset: declination plus what the calibration rotates).
-    const double head_err = gyro_referenced_heading_error_deg(head_cal, head_gyro);
+    std::vector<double> mag_minus_gyro;
+    for (std::size_t i = 0; i < head_cal.size(); ++i) mag_minus_gyro.push_back(nav::wrap_pi(head_cal[i] - head_gyro[i]));
+    const double head_err = heading_stats(mag_minus_gyro).rms_debiased_deg;
     if (!(head_err <= max_head_deg)) {
         std::snprintf(why, sizeof why,
                       "the calibrated heading leaves the gyro's by %.2f deg RMS (limit %.2f deg, --max-heading-error-deg; "
