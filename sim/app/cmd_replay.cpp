@@ -439,16 +439,23 @@ std::string timing_text(const recording::ReadReport& rep, double nominal_hz) {
     return b;
 }
 
+// The stances the false-stance guard refused (NavConfig::false_stance_swing_s), when there were any.
+std::string guard_text(const nav::HealthCounters& h) {
+    if (h.false_stances_rejected == 0u) return {};
+    return " (" + std::to_string(h.false_stances_rejected) + " stances early in a swing at speed refused)";
+}
+
 void print_summary(const std::string& path, const recording::ReadReport& rep, const ReplayResult& res,
                    double nominal_hz) {
     const std::uint64_t read = rep.samples_accepted + rep.raw_frames_accepted + rep.samples_rejected();
     const double stance_pct = res.rows ? 100.0 * static_cast<double>(res.stance_rows) / static_cast<double>(res.rows) : 0.0;
     std::fprintf(stderr,
                  "insole replay: %s: %llu samples read, %s, %llu unknown-channel events; stance %.1f %%, "
-                 "%u steps, distance %.3f m, final position N %.3f E %.3f D %.3f m%s%s%s\n",
+                 "%u steps%s, distance %.3f m, final position N %.3f E %.3f D %.3f m%s%s%s\n",
                  path.c_str(), static_cast<unsigned long long>(read),
                  dropped_text(rep, rep.samples_accepted + res.raw_frames - res.raw_frames_unfused - res.rows).c_str(),
-                 static_cast<unsigned long long>(rep.unknown_channel_events), stance_pct, res.steps, res.distance_m,
+                 static_cast<unsigned long long>(rep.unknown_channel_events), stance_pct, res.steps,
+                 guard_text(res.health).c_str(), res.distance_m,
                  res.final_pos_m[0], res.final_pos_m[1], res.final_pos_m[2],
                  rep.damage.empty() ? "" : " (recording damaged)", fusion_text(res).c_str(),
                  timing_text(rep, nominal_hz).c_str());

@@ -26,7 +26,7 @@ static_assert(sizeof(nav::MagConfig) == 3 * sizeof(std::uint32_t) + 4 /* two boo
                                             sizeof(double) /* gradient_term, padded */ +
                                             sizeof(double) /* consistency_window, padded */,
               "MagConfig changed: update visit()");
-static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 21 * sizeof(double) +
+static_assert(sizeof(nav::NavConfig) == sizeof(nav::SensorNoise) + sizeof(nav::ShoeConfig) + 24 * sizeof(double) +
                                             sizeof(double) /* uint32, padded */ +
                                             sizeof(double) /* zupt_sigma_newest, padded */ +
                                             sizeof(nav::MagConfig) + sizeof(nav::HeightConfig),
@@ -136,6 +136,9 @@ template <typename V> void visit(nav::NavConfig& c, V& v) {
     v.field("align_max_s", c.align_max_s);
     v.field("initial_yaw_rad", c.initial_yaw_rad);
     v.field("step_min_swing_s", c.step_min_swing_s);
+    v.field("false_stance_swing_s", c.false_stance_swing_s);
+    v.field("false_stance_speed_m_s", c.false_stance_speed_m_s);
+    v.field("false_stance_confirm_s", c.false_stance_confirm_s);
     v.field("max_dt_s", c.max_dt_s);
     v.field("reorthonormalize_every", c.reorthonormalize_every);
     v.object("mag", c.mag);

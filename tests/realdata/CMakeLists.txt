@@ -35,6 +35,7 @@ set(_realdata
   "stance_gaits_vicon|stance_gaits|vicon|0"
   "stance_gaits_gx5|stance_gaits|gx5|1"
   "stance_gaits_mti|stance_gaits|mti|1"
+  "stance_gaits_run|stance_gaits|run|0"
   "stance_gaits_fast|stance_gaits|fast|0"
   "mti_stairs_met|mti_stairs|--met|0"
   "mti_flat_met|mti_stairs|--flat|0"

@@ -36,10 +36,14 @@ from insole_tools import csvio
 BOUND = 0.10
 R_D, G, T_K = 287.05, 9.80665, 288.15  # dry air J/(kg K), m/s^2, standard atmosphere at sea level
 SPAN_S = 1.0
-# Flights that met the bound with the defaults when this runner was written (--met asserts them).
+# Flights that meet the bound with the defaults (--met asserts them). Written with 5; the
+# false-stance guard (NavConfig::false_stance_swing_s, docs/results.md#false-stance) brought the
+# four walked-up flights below in (ratios 0.78-0.55 before, 0.96-1.06 with it) and moved one out:
+# stair_walk_down_up_foot1:up, 1.000 -> 1.116 (its down flight 0.61 -> 0.74).
 MET = ('foot_run_outdoor/2022_1_12_stair_run_downup_foot1:down', 'foot_run_outdoor/2022_1_12_stair_run_downup_foot1:up',
        'foot_run_outdoor/2022_1_12_stair_run_up_foot1:up', 'foot_run_outdoor/2022_1_12_stair_up_run_foot2:up',
-       'foot_walk_outdoor/2022_1_12_stair_walk_down_up_foot1:up')
+       'foot_walk_indoor/2022_1_14_stair_walk_up_foot1:up', 'foot_walk_indoor/2022_1_14_stair_walk_up_foot2:up',
+       'foot_walk_outdoor/2022_1_12_stair_up_walk_foot2:up', 'foot_walk_outdoor/2022_1_12_stair_walk_up_foot1:up')
 
 # Level recordings: they start and end on the same floor or street (the barometer's own end-minus-
 # start over them is 0.02-0.51 m, its drift over a minute). FLAT_MET: the walks that ended within

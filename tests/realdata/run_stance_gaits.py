@@ -8,11 +8,17 @@ claim per argument:
             half's median best_error
   mti       every outdoor straight walk and run of mti_g710_foot: distance within 5 % of the
             GNSS path length
+  run       the outdoor run whose back-swing passes the stance test (mti_g710_foot
+            straight_run_50_foot1): distance within 5 % of the GNSS path, and at least 10
+            mid-swing stances refused by the false-stance guard, named in the replay's summary
+            (-33 % and 17 mid-swing stances used without the guard; docs/results.md#false-stance)
   fast      the two gx5 walks that speed up, whose rolling stances only the stride floor finds:
             own/34 at least 20 of its 24 steps, own/38 at least 48 of its 60 (the power law alone
             finds 8 and 31), and their stride-point RMSE below 3 m and 12 m (15 and 29 m without)
 Exit 1 when the claim fails, 77 when the data sets are missing."""
 import os
+import re
+import subprocess
 import sys
 
 import realdata_common  # noqa: F401  (puts tools/py on the path via PYTHONPATH, set by ctest)
@@ -20,14 +26,20 @@ from realdata_common import datasets_dir, insole_bin, workdir
 from insole_tools import stance_cv
 
 claim = sys.argv[1] if len(sys.argv) > 1 else 'gx5'
-sets = {'gx5': 'gx5', 'vicon': 'pyshoe', 'mti': 'mti', 'fast': 'gx5'}.get(claim)
+sets = {'gx5': 'gx5', 'vicon': 'pyshoe', 'mti': 'mti', 'run': 'mti', 'fast': 'gx5'}.get(claim)
 if sets is None:
-    print('usage: run_stance_gaits.py gx5|vicon|mti|fast')
+    print('usage: run_stance_gaits.py gx5|vicon|mti|run|fast')
     sys.exit(2)
 root = os.path.dirname(datasets_dir({'gx5': 'gx5_hallway', 'pyshoe': 'pyshoe_vicon', 'mti': 'mti_g710_foot'}[sets]))
 recs = stance_cv.recordings(root, {sets})
 # fast: (steps at least, RMSE below) per trial; measured 22 / 1.21 m and 57 / 3.06 m at the defaults
 FAST = {'own/34': (20, 3.0), 'own/38': (48, 12.0)}
+RUN = 'foot_run_outdoor/2022_1_12_straight_run_50_foot1'
+if claim == 'run':
+    recs = [r for r in recs if r[1] == RUN]
+    if not recs:
+        print('stance_gaits run: want mti_g710_foot %s, not found' % RUN)
+        sys.exit(1)
 if claim == 'fast':
     recs = [r for r in recs if r[1] in FAST]
     if len(recs) != len(FAST):
@@ -56,6 +68,18 @@ elif claim == 'vicon':
         ok = ok and good
         print('half %s (%d trials): median ARMSE %.3f m vs 1.5 x median best_error %.3f m: %s' % (
             h, s['pyshoe_trials'], s['pyshoe_median_armse_m'], 1.5 * s['pyshoe_median_best_m'], 'PASS' if good else 'FAIL'))
+elif claim == 'run':
+    lcmlog = stance_cv.import_cached(workdir('stance_gaits'), recs[0])[0]
+    out = subprocess.run([insole_bin(), 'replay', lcmlog, '-o', os.path.join(workdir('stance_gaits'), 'run.traj.csv')]
+                         + (['--config', os.environ['INSOLE_CONFIG']] if os.environ.get('INSOLE_CONFIG') else []),
+                         capture_output=True, text=True, check=True).stderr
+    m = re.search(r'\((\d+) stances early in a swing at speed refused\)', out)
+    refused = int(m.group(1)) if m else 0
+    r = rows[0] if rows else {}
+    ok = 'dist_err' in r and abs(r['dist_err']) <= 0.05 and refused >= 10
+    print('%s: distance %.1f m against the GNSS path %.1f m (%+.1f %%, bound 5 %%), %d mid-swing stances refused '
+          '(at least 10): %s' % (RUN, r.get('distance_m', float('nan')), r.get('gnss_m', float('nan')),
+                                  100 * r.get('dist_err', float('nan')), refused, 'PASS' if ok else 'FAIL'))
 else:
     st = [r for r in rows if 'dist_err' in r]
     bad = [r['name'] for r in st if abs(r['dist_err']) > 0.05]

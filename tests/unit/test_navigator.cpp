@@ -290,3 +290,59 @@ TEST(Navigator, ZaruLeavesAPivotingStanceAlone) {
     EXPECT_GT(run(1.0, ungated), 0.4 * pivot);  // no gate: the pivot became bias
     EXPECT_EQ(ungated, 0u);
 }
+
+// The false-stance guard (NavConfig::false_stance_swing_s): a foot pushed forward to 2.5 m/s,
+// pausing with no force and no rotation (the stance test passes), then braked to a stop. A short
+// pause early in the swing is the running foot's back-swing: refused, so the foot keeps its speed
+// through it and ends where it went. A long one is a stance, held back only by the confirmation.
+namespace {
+struct GuardRun {
+    std::uint32_t refused = 0;
+    long pause_stance = 0;  // pause samples the navigator called stance
+    double x_end = 0.0, x_true = 0.0;
+};
+GuardRun push_pause_brake(const NavConfig& cfg, double pause_s) {
+    const double rate = 400.0, g = 9.80665, a = 10.0, t_push = 0.25;
+    Navigator<double> nav(cfg, rate);
+    NavOutput<double> out;
+    GuardRun r;
+    const double t0 = 2.0, t1 = t0 + t_push, t2 = t1 + pause_s, t3 = t2 + t_push, t_end = t3 + 1.0;
+    const long n = static_cast<long>(t_end * rate);
+    for (long k = 0; k < n; ++k) {
+        const double t = static_cast<double>(k) / rate;
+        const double ax = (t >= t0 && t < t1) ? a : (t >= t2 && t < t3) ? -a : 0.0;
+        ImuSample<double> s;
+        s.t_us = static_cast<std::int64_t>(std::llround(t * 1e6));
+        s.accel = Vec3<double>(ax, 0.0, -g);
+        s.gyro = Vec3<double>::Zero();
+        EXPECT_TRUE(nav.process(s, out));
+        if (t >= t1 + 0.01 && t < t2) r.pause_stance += out.stance ? 1 : 0;
+    }
+    r.refused = nav.health().false_stances_rejected;
+    r.x_end = nav.state().p.x();
+    r.x_true = a * t_push * t_push + a * t_push * pause_s;  // two ramps and the pause at full speed
+    return r;
+}
+}  // namespace
+
+TEST(Navigator, FalseStanceGuardRefusesAShortPauseAtSpeedAndKeepsALongOne) {
+    NavConfig on;
+    ASSERT_GT(on.false_stance_swing_s, 0.0);  // on by default
+    NavConfig off = on;
+    off.false_stance_swing_s = 0.0;
+    // 50 ms pause at 2.5 m/s, 0.25 s after the last stance: the stance test passes for its last
+    // few samples (the 35 ms window), and without the guard those ZUPTs stop the foot (it then
+    // ends about where the pause began: 0.01 m against 0.75 m).
+    const GuardRun a = push_pause_brake(off, 0.05), b = push_pause_brake(on, 0.05);
+    EXPECT_GT(a.pause_stance, 0);  // the stance test passes in the pause
+    EXPECT_EQ(a.refused, 0u);
+    EXPECT_GT(std::fabs(a.x_end - a.x_true), 0.3);
+    EXPECT_EQ(b.pause_stance, 0);
+    EXPECT_EQ(b.refused, 1u);
+    EXPECT_LT(std::fabs(b.x_end - b.x_true), 0.02);
+    // 0.3 s pause: a stance, used from its 0.05 s on; nothing refused.
+    const GuardRun c = push_pause_brake(on, 0.3);
+    EXPECT_EQ(c.refused, 0u);
+    EXPECT_GT(c.pause_stance, static_cast<long>(0.18 * 400.0));
+    EXPECT_LT(c.pause_stance, static_cast<long>(0.26 * 400.0));
+}

@@ -33,6 +33,12 @@ Navigator<S, Pol>::Navigator(const NavConfig& cfg, double nominal_rate_hz) : cfg
     zupt_.configure(cfg);
     zaru_.configure(cfg, rate, clock_.nominal_dt());
     steps_.configure(cfg, rate);
+    if (cfg.false_stance_swing_s > 0.0 && cfg.false_stance_speed_m_s > 0.0) {
+        const double n = std::ceil(std::min(cfg.false_stance_swing_s, 10.0) * rate);
+        guard_swing_samples_ = n < 1.0 ? 1u : static_cast<std::uint32_t>(n);
+        guard_speed2_ = S(cfg.false_stance_speed_m_s * cfg.false_stance_speed_m_s);
+        guard_confirm_samples_ = static_cast<std::uint32_t>(std::ceil(std::min(cfg.false_stance_confirm_s, 10.0) * rate));
+    }
     height_.configure(cfg, rate);
     const double stance_min = std::ceil(0.1 * rate);  // a stance shorter than 0.1 s is not a step's
     mag_.min_stance_samples = stance_min < 1.0 ? 1u : static_cast<std::uint32_t>(stance_min);
@@ -53,7 +59,7 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::process(con
     SampleInterval<S> iv;
     if (!clock_.advance(in.t_us, health_, iv)) return false;
     profile::begin(profile::Stage::Detectors);
-    const bool stance = shoe_.update(in.accel, in.gyro, iv.dt);
+    const bool stance = guard_stance(shoe_.update(in.accel, in.gyro, iv.dt));
     profile::end(profile::Stage::Detectors);
     out.step_event = false;
     out.mag_event = false;
@@ -64,6 +70,29 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::process(con
     report_covariance_health();
     fill_output(in, out);
     out.stance = stance;
+    return true;
+}
+
+// The false-stance guard (NavConfig::false_stance_swing_s): a stance that starts early in a swing
+// while the INS says the foot moves fast is held back until it has lasted
+// false_stance_confirm_s; one that ends sooner was mid-swing and stays swing. Navigating only:
+// the alignment's still run has no swing before it.
+template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::guard_stance(bool detected) {
+    if (!detected) {
+        if (guard_held_ > 0u) ++health_.false_stances_rejected;
+        guard_held_ = 0u;
+        return false;
+    }
+    if (guard_held_ > 0u) {
+        if (guard_confirm_samples_ == 0u || ++guard_held_ <= guard_confirm_samples_) return false;
+        guard_held_ = 0u;  // long enough: a real stance, late by the confirmation time
+        return true;
+    }
+    if (!prev_stance_ && mode_ == NavMode::Navigating && steps_.swing_run() < guard_swing_samples_ &&
+        x_.v.template head<2>().squaredNorm() > guard_speed2_) {
+        guard_held_ = 1u;
+        return false;
+    }
     return true;
 }
 

@@ -69,6 +69,7 @@ private:
     void align(const ImuSample<S>& in, bool stance, const SampleInterval<S>& iv);
     void start_navigation();
     void navigate(const ImuSample<S>& in, bool stance, const SampleInterval<S>& iv, NavOutput<S>& out);
+    bool guard_stance(bool detected);  // the detector's stance, less those judged mid-swing
     void reorthonormalize_if_due();
     void report_covariance_health();
     void fill_output(const ImuSample<S>& in, NavOutput<S>& out);
@@ -109,6 +110,11 @@ private:
     TimeBase<S> clock_;
     ShoeDetector<S> shoe_;
     bool prev_stance_ = false;  // the previous accepted sample's stance decision
+    // The false-stance guard (NavConfig::false_stance_swing_s): its swing and confirmation in
+    // samples (swing 0: off) and the squared speed.
+    std::uint32_t guard_swing_samples_ = 0, guard_confirm_samples_ = 0;
+    S guard_speed2_ = S(0);
+    std::uint32_t guard_held_ = 0;  // samples of the current early stance held back (0: none)
     bool start_stance_moving_ = false;  // in the first stance of a start that was not still: no ZARU
     CoarseAlignment<S> align_;
     NominalState<S> x_;

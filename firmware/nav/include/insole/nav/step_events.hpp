@@ -33,6 +33,7 @@ public:
         return stance && !prev_stance && swing_run_ >= min_swing_samples_;
     }
     const Vec3<S>& last_stance_pos() const { return last_stance_pos_; }
+    std::uint32_t swing_run() const { return swing_run_; }  // navigating samples since the last stance
 
     // Every navigating sample, after its updates. True, with `out` filled and the filter's step
     // snapshot taken again, when this sample closes a step.

@@ -64,6 +64,7 @@ struct HealthCounters {
     std::uint32_t zupt_updates = 0;
     std::uint32_t zaru_updates = 0;      // zero angular-rate updates applied (one per block)
     std::uint32_t zaru_gated = 0;        // stance samples rotating faster than the ZARU gate
+    std::uint32_t false_stances_rejected = 0;  // detected stances judged mid-swing (NavConfig::false_stance_swing_s)
     std::uint32_t updates_rejected_negative_variance = 0;
     std::uint32_t variance_clamped_floor = 0;
     std::uint32_t variance_clamped_ceiling = 0;
