@@ -1,6 +1,8 @@
 // The transition matrix F of ekf.hpp against a finite-difference Jacobian of the mechanization.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <Eigen/Geometry>
 
 #include "insole/nav/ekf.hpp"
@@ -138,8 +140,6 @@ namespace {
 
 // The heading measurement with its offset: psi_mag = atan2(C21, C11) of the perturbed attitude
 // (inject: C <- rot(eps) C) + delta. Its Jacobian [yaw_row(C), 1] against central differences,
-// and the split update of delta (update_heading_offset) against the augmented filter's [x; delta]
-// update with zero cross-covariance.
 TEST(Jacobian, HeadingOffsetMeasurementMatchesFiniteDifferences) {
     const Mat3<double> C = dcm_from_euler(0.3, -0.4, 2.0);
     const auto meas = [&](const Vec3<double>& eps, double delta) {
@@ -157,14 +157,40 @@ TEST(Jacobian, HeadingOffsetMeasurementMatchesFiniteDifferences) {
     EXPECT_NEAR((meas(Vec3<double>::Zero(), h) - meas(Vec3<double>::Zero(), -h)) / (2.0 * h), 1.0, 1e-9);
     EXPECT_GT(std::fabs(row(0, 0)) + std::fabs(row(0, 1)), 0.1);  // tilted: the row is not just e3
 
-    // Augmented: P_aug = diag(p_yaw, var), H = [1, 1] (yaw-only toy), R.
-    const double p_yaw = 0.02, var = 0.5, r = 0.04, z = 0.3;
-    const double s = p_yaw + var + r;
-    double offset = 0.1, v = var;
-    update_heading_offset(offset, v, z, s);
-    EXPECT_NEAR(offset, 0.1 + var / s * z, 1e-12);
-    EXPECT_NEAR(v, var - var * var / s, 1e-12);
-    EXPECT_LT(v, var);
+}
+
+// The offset's filter (HeadingOffsetFilter) against the batch solution of the same linear problem:
+// d_k = delta - (c0 + b t_k) + v_k, priors on delta, c0, b, no process noise. A Kalman filter on a
+// linear-Gaussian problem is the batch posterior, fix by fix: the estimate and the offset's
+// variance must agree to rounding.
+TEST(HeadingOffsetFilter, MatchesTheBatchLeastSquaresOfOffsetAndDrift) {
+    const double pd = 0.5, pc = 1e-4, pb = 1e-6, r = 0.04;
+    HeadingOffsetFilter<double> f;
+    f.init(pd, pc, pb);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    const double delta = 0.3, b = 4e-4;
+    Eigen::Matrix3d info = Eigen::Vector3d(1.0 / pd, 1.0 / pc, 1.0 / pb).asDiagonal();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    double t = 0.0;
+    for (int k = 0; k < 200; ++k) {
+        const double dt = 1.0 + 0.5 * std::fabs(n01(rng));
+        t += dt;
+        const double d = delta - b * t + std::sqrt(r) * n01(rng);
+        f.predict(dt, 0.0, 0.0);
+        f.update(d, r);
+        const Eigen::RowVector3d h(1.0, -1.0, -t);  // on [delta, c0, b]
+        info += h.transpose() * h / r;
+        rhs += h.transpose() * d / r;
+    }
+    const Eigen::Vector3d x = info.ldlt().solve(rhs);
+    const Eigen::Matrix3d cov = info.inverse();
+    EXPECT_NEAR(f.offset(), x(0), 1e-9);
+    EXPECT_NEAR(f.offset_var(), cov(0, 0), 1e-12);
+    EXPECT_NEAR(f.offset(), delta, 4.0 * std::sqrt(cov(0, 0)));
+    // A drift that grows with time is not an offset: fixes from late in the walk alone (t > 150 s)
+    // would have put delta at the mean of d there, delta - b t, about 0.24 off; the filter does not.
+    EXPECT_LT(std::fabs(f.offset() - delta), 0.05);
 }
 
 }  // namespace

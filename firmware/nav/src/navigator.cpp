@@ -46,6 +46,12 @@ Navigator<S, Pol>::Navigator(const NavConfig& cfg, double nominal_rate_hz) : cfg
     const double tail = std::round(cfg.mag.stance_tail_s * rate);
     mag_.acc.configure(tail > 0.0 ? static_cast<std::uint32_t>(std::min(tail, 1e6)) : 0u);
     mag_.offset_var = S(cfg.mag.offset_sigma_rad * cfg.mag.offset_sigma_rad);
+    // The gyro heading's drift in the offset filter: the EKF's own models (its start yaw and
+    // gyro-bias std, its angular-rate white noise as a density, its bias random walk).
+    mag_.off.init(mag_.offset_var, S(cfg.init_att_yaw_rad * cfg.init_att_yaw_rad),
+                  S(cfg.init_gyro_bias_rad_s * cfg.init_gyro_bias_rad_s));
+    mag_.off_qc = S(cfg.noise.gyro_noise_rad_s * cfg.noise.gyro_noise_rad_s / rate);
+    mag_.off_qb = S(cfg.noise.gyro_bias_rw_rad_s2 * cfg.noise.gyro_bias_rw_rad_s2);
     mag_.aid = cfg.mag.method <= 3u ? static_cast<HeadingAid>(cfg.mag.method) : HeadingAid::None;
 }
 

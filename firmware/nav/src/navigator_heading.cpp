@@ -85,13 +85,14 @@ bool Navigator<S, Pol>::stance_mag_features(const Vec3<S>& ins_euler, NavOutput<
 }
 
 // Heading measurement psi_mag = psi + delta + noise, psi = atan2(C21, C11), delta the heading
-// offset (a scalar beside the EKF, MagConfig::offset_sigma_rad): z = wrap(psi_mag - delta - psi_ins),
+// offset (estimated beside the EKF, MagConfig::offset_sigma_rad): z = wrap(psi_mag - delta - psi_ins),
 // Jacobian [the filter's yaw row on eps (n frame), 1 on delta], innovation variance
-// h P h' + P_delta + R. The EKF takes the update with R + P_delta (its gain P h' / S) and delta its
-// own, P_delta / S; the cross-covariance the update creates is not kept (a Schmidt-style split:
-// delta is a constant seen only here). None near pitch +-90 deg, where yaw is undefined. The first
-// one may set the start heading instead (MagConfig::initial_heading_from_mag): the frame is then
-// magnetic and delta stays 0.
+// h P h' + P_delta + R. The EKF takes the update with R + P_delta. delta is not updated from this
+// innovation (a split that drops the cross-covariance let each fix feed the gyro drift into
+// delta, docs/results.md#offset-filter) but by its own filter, from the fix against the gyro
+// heading (update_offset), the warm-up's tested fixes included. None near pitch +-90 deg, where
+// yaw is undefined. The first one may set the start heading instead
+// (MagConfig::initial_heading_from_mag): the frame is then magnetic and delta stays 0.
 template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::heading_update(S mag_heading, S ins_yaw, NavOutput<S>& out) {
     const MagConfig& mc = cfg_.mag;
     const S c11 = x_.C(0, 0), c21 = x_.C(1, 0);
@@ -106,19 +107,37 @@ template <typename S, CovariancePredict Pol> void Navigator<S, Pol>::heading_upd
     const S z = wrap_pi(mag_heading - mag_.offset - ins_yaw);
     out.heading_innovation = z;
     const S innov_var = h.lazyProduct(ekf_.P()).dot(h) + mag_.offset_var + r;  // lazy: no GEMV heap fallback
-    if (heading_suspended(mag_heading, out)) return;
+    if (heading_suspended(mag_heading, out)) {
+        // The warm-up's tested fixes still teach the offset (not the EKF).
+        if (mag_.warming && z * z <= S(mc.gate_chi2) * innov_var) update_offset(mag_heading, r);
+        return;
+    }
     if (!(z * z <= S(mc.gate_chi2) * innov_var)) {
         ++health_.heading_rejected_gate;
         return;
     }
     VecN<S> dx;
     if (ekf_.update_scalar(h, z, r + mag_.offset_var, dx) == UpdateStatus::Applied) {
-        update_heading_offset(mag_.offset, mag_.offset_var, z, innov_var);
         ErrorStateEkf<S, Pol>::inject(x_, dx);
         ++health_.heading_updates;
         out.qsf = true;
         mag_.yaw_after_stance = euler_from_dcm(x_.C).z();
+        update_offset(mag_heading, r);  // after the EKF has used the offset from before this fix
     }
+}
+
+// The offset's estimator takes this fix against the gyro heading (HeadingOffsetFilter), after
+// the EKF's update has used the estimate from before it.
+// Out of line: inlined, it took heading_update from 1.1 to 2.7 kB and the heel image over its flash
+// target.
+template <typename S, CovariancePredict Pol>
+[[gnu::noinline]] void Navigator<S, Pol>::update_offset(S mag_heading, S r) {
+    const S t = S(clock_.since_first_s(clock_.last_us()));
+    mag_.off.predict(t - mag_.off_t, mag_.off_qc, mag_.off_qb);
+    mag_.off_t = t;
+    mag_.off.update(wrap_pi(mag_heading - mag_.gyro_heading), r);
+    mag_.offset = mag_.off.offset();
+    mag_.offset_var = mag_.off.offset_var();
 }
 
 // The consistency fall-back (MagConfig::consistency_window): this fix's q against the gyro
@@ -141,6 +160,7 @@ template <typename S, CovariancePredict Pol> bool Navigator<S, Pol>::heading_sus
     m.nis[m.nis_next] = q;
     m.nis_next = m.nis_next + 1u >= k ? 0u : m.nis_next + 1u;
     if (m.nis_count < k) ++m.nis_count;
+    m.warming = m.nis_count < k;
     if (m.nis_count < k) {  // not yet shown consistent: the first K fixes are only tested
         ++health_.heading_suspended;
         out.heading_suspended = true;
@@ -175,6 +195,7 @@ void Navigator<S, Pol>::set_heading_from_mag(S mag_heading, S ins_yaw, S var_yaw
     health_.heading_initialised = 1u;
     mag_.offset = S(0);  // the frame is magnetic now: no offset to it
     mag_.offset_var = S(0);
+    mag_.off.magnetic_frame();
     out.heading_innovation = dpsi;
     out.qsf = true;
     mag_.yaw_after_stance = euler_from_dcm(x_.C).z();
@@ -185,7 +206,8 @@ void Navigator<S, Pol>::set_heading_from_mag(S mag_heading, S ins_yaw, S var_yaw
     template void Navigator<S, P>::stance_headings(S, NavOutput<S>&);                                  \
     template bool Navigator<S, P>::stance_mag_features(const Vec3<S>&, NavOutput<S>&, MagStanceFeatures<S>&); \
     template void Navigator<S, P>::heading_update(S, S, NavOutput<S>&);                                \
-    template bool Navigator<S, P>::heading_suspended(S, NavOutput<S>&);
+    template bool Navigator<S, P>::heading_suspended(S, NavOutput<S>&);                                \
+    template void Navigator<S, P>::update_offset(S, S);
 INSOLE_NAV_HEADING_AID(float, CovariancePredict::Structured)
 INSOLE_NAV_HEADING_AID(double, CovariancePredict::Structured)
 INSOLE_NAV_HEADING_AID(float, CovariancePredict::Dense)

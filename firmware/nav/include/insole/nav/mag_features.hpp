@@ -226,15 +226,58 @@ private:
     std::uint32_t every_ = 1;
 };
 
-// The heading offset delta of the measurement psi_mag = psi + delta + noise (MagConfig::
-// offset_sigma_rad), kept beside the EKF: its Jacobian is 1 (the EKF part's is yaw_row). Given the
-// innovation z = wrap(psi_mag - delta - psi) and its variance s = h P h' + var + R, the Kalman
-// update of delta alone: gain var / s (the EKF takes the same innovation with R + var). Equal to
-// the augmented filter's update of [x; delta] while their cross-covariance is zero.
-template <typename S> void update_heading_offset(S& offset, S& var, S z, S innov_var) {
-    const S k = var / innov_var;
-    offset = wrap_pi(offset + k * z);
-    var -= k * var;
-}
+// The heading offset together with the gyro heading's drift: a 3-state Kalman filter [delta, c, b]
+// beside the EKF, one update per fix. psi_gyro (the INS heading's changes without the magnetic
+// corrections) is the truth plus a drift c, zero at the start (the frame is the start heading's),
+// growing at a rate b (a random walk) with white noise; a fix gives d = wrap(psi_mag - psi_gyro) =
+// delta - c + v. Unlike the scalar update above, it keeps what separates a constant offset from a
+// drift: the time at which each fix came.
+template <typename S> class HeadingOffsetFilter {
+public:
+    void init(S delta_var, S c_var, S b_var) {
+        for (int r = 0; r < 3; ++r) {
+            x_[r] = S(0);
+            for (int c = 0; c < 3; ++c) P_[r][c] = S(0);
+        }
+        P_[0][0] = delta_var;
+        P_[1][1] = c_var;
+        P_[2][2] = b_var;
+    }
+    // To a fix dt seconds after the previous one: c += b dt; q_c, q_b per second.
+    void predict(S dt, S q_c, S q_b) {
+        if (!(dt > S(0))) return;
+        x_[1] += x_[2] * dt;
+        for (int c = 0; c < 3; ++c) P_[1][c] += dt * P_[2][c];  // F P, F = I + dt e1 e2'
+        for (int r = 0; r < 3; ++r) P_[r][1] += dt * P_[r][2];  // (F P) F'
+        P_[1][1] += q_c * dt;
+        P_[2][2] += q_b * dt;
+    }
+    // d = wrap(psi_mag - psi_gyro), r its variance. Plain loops: the Cortex-M4 image's flash.
+    void update(S d, S r) {
+        const S y = wrap_pi(d - (x_[0] - x_[1]));
+        S ph[3];  // P H', H = [1 -1 0]
+        for (int k = 0; k < 3; ++k) ph[k] = P_[k][0] - P_[k][1];
+        const S s = ph[0] - ph[1] + r;
+        if (!(s > S(0))) return;
+        for (int a = 0; a < 3; ++a) {
+            const S k = ph[a] / s;
+            x_[a] += k * y;
+            for (int b = 0; b < 3; ++b) P_[a][b] -= k * ph[b];
+        }
+        x_[0] = wrap_pi(x_[0]);
+        for (int a = 0; a < 3; ++a)
+            for (int b = a + 1; b < 3; ++b) P_[a][b] = P_[b][a] = S(0.5) * (P_[a][b] + P_[b][a]);
+    }
+    void magnetic_frame() {  // the start heading came from the magnetometer: delta is 0, exactly
+        x_[0] = S(0);
+        for (int k = 0; k < 3; ++k) P_[0][k] = P_[k][0] = S(0);
+    }
+    S offset() const { return x_[0]; }
+    S offset_var() const { return P_[0][0]; }
+
+private:
+    S x_[3] = {};
+    S P_[3][3] = {};
+};
 
 }  // namespace insole::nav

@@ -79,6 +79,7 @@ private:
     bool stance_mag_features(const Vec3<S>& ins_euler, NavOutput<S>& out, MagStanceFeatures<S>& f);
     void heading_update(S mag_heading, S ins_yaw, NavOutput<S>& out);
     bool heading_suspended(S mag_heading, NavOutput<S>& out);  // the consistency fall-back
+    void update_offset(S mag_heading, S r);                     // the offset's estimator takes a fix
     // Once per run at most (MagConfig::initial_heading_from_mag); in src/navigator_heading.cpp.
     void set_heading_from_mag(S mag_heading, S ins_yaw, S var_yaw, NavOutput<S>& out);
 
@@ -93,7 +94,7 @@ private:
         S gyro_heading = S(0);      // heading integrated from the INS without magnetic corrections
         S yaw_after_stance = S(0);  // INS yaw after the previous stance's heading update
         S offset = S(0);            // delta: psi_mag + D = psi + delta (heading_offset())
-        S offset_var = S(0);        // its variance, from MagConfig::offset_sigma_rad
+        S offset_var = S(0);        // its variance, from MagConfig::offset_sigma_rad (then off's)
         // The consistency fall-back (MagConfig::consistency_window): the running mean c of
         // wrap(psi_mag - gyro_heading) over the tested fixes (n of them, capped at
         // kConsistencyMemory), the last fixes' q in a ring, and whether the aid is suspended.
@@ -102,6 +103,12 @@ private:
         S nis[kMaxConsistencyWindow] = {};
         std::uint32_t nis_next = 0, nis_count = 0;
         bool suspended = false;
+        bool warming = false;  // this fix is one of the first K, tested only
+        // The offset's estimator (HeadingOffsetFilter), the time of the last fix it took (s since
+        // the first sample) and its drift's process noise per second; offset / offset_var above
+        // are its estimate, which the EKF's update uses.
+        HeadingOffsetFilter<S> off;
+        S off_t = S(0), off_qc = S(0), off_qb = S(0);
     };
 
     NavConfig cfg_;

@@ -61,6 +61,7 @@ public:
     }
 
     S nominal_dt() const { return nominal_dt_; }
+    std::int64_t last_us() const { return prev_t_us_; }  // the last accepted sample's time
 
 private:
     S nominal_dt_ = S(0);
