@@ -11,14 +11,12 @@ claim per argument:
   run       the outdoor run whose back-swing passes the stance test (mti_g710_foot
             straight_run_50_foot1): distance within 5 % of the GNSS path, and at least 10
             mid-swing stances refused by the false-stance guard, named in the replay's summary
-            (-33 % and 17 mid-swing stances used without the guard; docs/results.md#false-stance)
+            (-33 % and 16 mid-swing stances used without the guard; docs/results.md#false-stance)
   fast      the two gx5 walks that speed up, whose rolling stances only the stride floor finds:
             own/34 at least 20 of its 24 steps, own/38 at least 48 of its 60 (the power law alone
             finds 8 and 31), and their stride-point RMSE below 3 m and 12 m (15 and 29 m without)
 Exit 1 when the claim fails, 77 when the data sets are missing."""
 import os
-import re
-import subprocess
 import sys
 
 import realdata_common  # noqa: F401  (puts tools/py on the path via PYTHONPATH, set by ctest)
@@ -69,13 +67,8 @@ elif claim == 'vicon':
         print('half %s (%d trials): median ARMSE %.3f m vs 1.5 x median best_error %.3f m: %s' % (
             h, s['pyshoe_trials'], s['pyshoe_median_armse_m'], 1.5 * s['pyshoe_median_best_m'], 'PASS' if good else 'FAIL'))
 elif claim == 'run':
-    lcmlog = stance_cv.import_cached(workdir('stance_gaits'), recs[0])[0]
-    out = subprocess.run([insole_bin(), 'replay', lcmlog, '-o', os.path.join(workdir('stance_gaits'), 'run.traj.csv')]
-                         + (['--config', os.environ['INSOLE_CONFIG']] if os.environ.get('INSOLE_CONFIG') else []),
-                         capture_output=True, text=True, check=True).stderr
-    m = re.search(r'\((\d+) stances early in a swing at speed refused\)', out)
-    refused = int(m.group(1)) if m else 0
     r = rows[0] if rows else {}
+    refused = r.get('refused', 0)
     ok = 'dist_err' in r and abs(r['dist_err']) <= 0.05 and refused >= 10
     print('%s: distance %.1f m against the GNSS path %.1f m (%+.1f %%, bound 5 %%), %d mid-swing stances refused '
           '(at least 10): %s' % (RUN, r.get('distance_m', float('nan')), r.get('gnss_m', float('nan')),

@@ -105,10 +105,14 @@ def import_cached(work, rec):
     return out, truth if os.path.exists(truth) else None, strides if os.path.exists(strides) else None
 
 
+REFUSED = re.compile(r'\((\d+) stances early in a swing at speed refused\)')
+
+
 def replay(insole, lcmlog, traj, config):
+    """The trajectory, and the stances the false-stance guard refused (the replay's summary)."""
     cmd = [insole, 'replay', lcmlog, '-o', traj] + (['--config', config] if config else [])
-    run(cmd)
-    return score.read_traj(traj)
+    m = REFUSED.search(run(cmd).stderr)
+    return score.read_traj(traj), int(m.group(1)) if m else 0
 
 
 def stride_match(tr, strides_csv, tol_s=0.3):
@@ -161,8 +165,8 @@ def eval_one(insole, work, rec, config, tag):
     tdir = os.path.join(work, 'replays', tag, kind)
     os.makedirs(tdir, exist_ok=True)
     traj = os.path.join(tdir, name.replace('/', '_') + '.traj.csv')
-    tr = replay(insole, lcmlog, traj, config)
-    row = {'set': kind, 'name': name}
+    tr, refused = replay(insole, lcmlog, traj, config)
+    row = {'set': kind, 'name': name, 'refused': refused}
     if kind == 'gx5':
         if truth is None:
             return None  # no valid ground-control points: no steps walked to compare with

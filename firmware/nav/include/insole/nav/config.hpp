@@ -262,15 +262,16 @@ struct NavConfig {
     double initial_yaw_rad = 0.0;
     double step_min_swing_s = 0.15;        // a stance after a shorter swing is not a new step
     // A stance the detector reports at most false_stance_swing_s after the last one ended, while
-    // the INS says the foot moves faster than false_stance_speed_m_s, is mid-swing: the whole
-    // detected run is swing to the navigator (no ZUPT, ZARU, step or stance flag; counted,
+    // the INS horizontal speed is above false_stance_speed_m_s, may be mid-swing: it is held back
+    // until it has lasted false_stance_confirm_s (then used, that much late); one that ends sooner
+    // is swing to the navigator (no ZUPT, ZARU, step or stance flag; counted,
     // HealthCounters::false_stances_rejected). A running foot at the top of its back-swing turns
     // over slowly and passes the stance test for 10-45 ms about 0.2 s after toe-off, still moving
-    // at 2-3 m/s (mti_g710_foot straight_run_50_foot1: 17 of its 42 stances); its ZUPT cut the
+    // at 2-3 m/s (mti_g710_foot straight_run_50_foot1: 16 of its 42 stances); its ZUPT cut the
     // stride short (distance -33 %) and taught the gyro bias the swing. Right after a ZUPT the
     // velocity is known to cm/s, so the speed is a trustworthy witness only early in a swing, and
     // only there is it used: a long swing that ends in a corrupted velocity must still get its
-    // stance (docs/results.md#false-stance). 0 (either): off.
+    // stance (docs/results.md#false-stance). Swing or speed 0: off; confirmation 0: refused outright.
     double false_stance_swing_s = 0.3;
     double false_stance_speed_m_s = 1.0;
     double false_stance_confirm_s = 0.05;

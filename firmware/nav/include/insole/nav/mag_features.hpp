@@ -230,8 +230,8 @@ private:
 // beside the EKF, one update per fix. psi_gyro (the INS heading's changes without the magnetic
 // corrections) is the truth plus a drift c, zero at the start (the frame is the start heading's),
 // growing at a rate b (a random walk) with white noise; a fix gives d = wrap(psi_mag - psi_gyro) =
-// delta - c + v. Unlike the scalar update above, it keeps what separates a constant offset from a
-// drift: the time at which each fix came.
+// delta - c + v. Unlike a scalar share of the EKF's innovation (the split it replaced), it keeps
+// what separates a constant offset from a drift: the time at which each fix came.
 template <typename S> class HeadingOffsetFilter {
 public:
     void init(S delta_var, S c_var, S b_var) {
