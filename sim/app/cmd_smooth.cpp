@@ -24,7 +24,7 @@ namespace {
 
 const char kHelp[] = R"(usage: insole smooth RECORDING -o SMOOTHED.csv [--config PARAMS.json] [--method zupt]
                      [--calib FILE] [--imu-calib FILE] [--checkins FILE] [--causal-csv F]
-                     [--zupt-heading constrained|navigator]
+                     [--zupt-heading constrained|navigator] [--heading-offset causal|final]
 
 After the mission: run the causal navigator over the whole recording (exactly what 'insole replay'
 does, same options), then a fixed-interval Rauch-Tung-Striebel smoother backwards over its
@@ -48,8 +48,11 @@ uncertainty in m (docs/usage.md#smooth).
   --zupt-heading M what the ZUPTs tell the smoother about the heading: 'constrained' (nothing, as
                    in the true system: the observability-constrained ZUPT) or 'navigator' (the
                    navigator's own linearisation, which lends them heading information they do
-                   not have). Default: constrained with check-ins, navigator without
-                   (docs/algorithms.md#smoother-oc)
+                   not have). Default: constrained (docs/algorithms.md#smoother-oc)
+  --heading-offset W which heading offset the smoother takes the magnetic heading fixes against:
+                   'causal' (default: each fix's own, as the navigator took it) or 'final' (the
+                   offset filter's estimate at the end, which has seen every fix;
+                   docs/algorithms.md#smoother-offset)
 
 Prints the forward and backward times, the record's size and the peak resident memory.
 )";
@@ -102,7 +105,7 @@ int run_smooth(const Args& argv) {
     const ParsedArgs args = parse_args(argv, {{"--output", true, "-o"}, {"--config", true}, {"--method", true},
                                               {"--calib", true}, {"--imu-calib", true}, {"--checkins", true},
                                               {"--causal-csv", true}, {"--chunk", true},
-                                              {"--zupt-heading", true}});
+                                              {"--zupt-heading", true}, {"--heading-offset", true}});
     if (args.help) {
         std::fputs(kHelp, stdout);
         return kExitOk;
@@ -129,11 +132,17 @@ int run_smooth(const Args& argv) {
     navigator->set_mag_calibration(mag.cal);
     smooth::SmootherOptions opt;
     opt.chunk_transitions = static_cast<std::uint32_t>(chunk);
-    opt.observability_constrained = checkins.size() > 0;
+    opt.observability_constrained = true;
     if (const auto v = args.value("--zupt-heading")) {
         if (*v != "constrained" && *v != "navigator")
             throw UsageError("--zupt-heading must be 'constrained' or 'navigator', got '" + *v + "'");
         opt.observability_constrained = *v == "constrained";
+    }
+    bool final_offset = false;
+    if (const auto v = args.value("--heading-offset")) {
+        if (*v != "final" && *v != "causal")
+            throw UsageError("--heading-offset must be 'final' or 'causal', got '" + *v + "'");
+        final_offset = *v == "final";
     }
     smooth::Smoother smoother(cfg, opt);
     navigator->set_filter_observer(&smoother);
@@ -152,7 +161,12 @@ int run_smooth(const Args& argv) {
     };
     while (drv.next(in)) {
         apply_due(in.t_us);
-        if (!navigator->process(in, out)) continue;
+        // A heading fix in this sample is taken against the offset from before it.
+        const double offset = navigator->heading_offset(), offset_var = navigator->heading_offset_var();
+        const std::uint32_t fixes = navigator->health().heading_updates;
+        const bool accepted = navigator->process(in, out);
+        if (navigator->health().heading_updates != fixes) smoother.heading_fix(offset, offset_var);
+        if (!accepted) continue;
         smoother.output(out);
         if (causal) {  // the row 'insole replay -o' writes
             recording::TrajectoryRow r;
@@ -178,6 +192,8 @@ int run_smooth(const Args& argv) {
     if (causal) causal->close();
     const auto t1 = std::chrono::steady_clock::now();
     const std::size_t record = smoother.record_bytes();
+    const std::size_t referred =
+        final_offset ? smoother.refer_heading_fixes_to(navigator->heading_offset(), navigator->heading_offset_var()) : 0;
     smoother.smooth();
     write_smoothed(out_path, smoother.rows());
     const auto t2 = std::chrono::steady_clock::now();
@@ -186,12 +202,14 @@ int run_smooth(const Args& argv) {
     const smooth::SmoothedRow* last = smoother.rows().empty() ? nullptr : &smoother.rows().back();
     std::fprintf(stderr,
                  "insole smooth: %s: %llu rows, %zu transitions, %llu of %zu check-ins applied%s; smoothed final "
-                 "position N %.3f E %.3f D %.3f m (sigma_h %.3f, sigma_v %.3f m)\n",
+                 "position N %.3f E %.3f D %.3f m (sigma_h %.3f, sigma_v %.3f m); heading offset at the end %.2f "
+                 "deg, %zu heading fixes moved to it\n",
                  path.c_str(), static_cast<unsigned long long>(rows), smoother.transitions(),
                  static_cast<unsigned long long>(applied), checkins.size(),
                  applied < checkins.size() ? " (the rest fell before navigation started)" : "", last ? last->p[0] : 0.0,
                  last ? last->p[1] : 0.0, last ? last->p[2] : 0.0, last ? static_cast<double>(last->sigma_h) : 0.0,
-                 last ? static_cast<double>(last->sigma_v) : 0.0);
+                 last ? static_cast<double>(last->sigma_v) : 0.0, navigator->heading_offset() * 180.0 / nav::kPi,
+                 referred);
     std::fprintf(stderr,
                  "insole smooth: cost: forward pass %.3f s, backward pass and output %.3f s, record %.1f MB, peak "
                  "resident memory %.1f MB\n",

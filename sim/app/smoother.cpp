@@ -1,5 +1,6 @@
 #include "smoother.hpp"
 
+#include "insole/nav/angles.hpp"
 #include "insole/nav/state_layout.hpp"
 #include "insole/nav/strapdown.hpp"
 
@@ -306,6 +307,29 @@ void Smoother::on_reframe(const Mat3& R, const Vec3& p, const Vec3& v, double va
     reframes_.push_back(f);
     kinds_.push_back(kReframe);
     ++transitions_;
+    heading_fixes_.clear();  // the fixes before were taken in the old frame, against its offset
+}
+
+void Smoother::heading_fix(double offset, double var) {
+    if (scalars_.empty()) throw std::logic_error("smoother: a heading fix without a scalar update");
+    // A heading fix observes the attitude alone: anything else is another scalar update (the
+    // height aid's), and tagging it would move it.
+    const ScalarRec& s = scalars_.back();
+    for (int i = 0; i < 15; ++i)
+        if ((i < kAtt || i >= kAtt + 3) && s.h[i] != 0.0)
+            throw std::logic_error("smoother: the last scalar update is not a heading fix");
+    heading_fixes_.push_back({scalars_.size() - 1, offset, var});
+}
+
+std::size_t Smoother::refer_heading_fixes_to(double offset, double var) {
+    if (smoothed_) throw std::logic_error("smoother: refer_heading_fixes_to after smooth()");
+    if (!std::isfinite(offset) || !(var >= 0.0)) return 0;
+    for (const HeadingFix& f : heading_fixes_) {
+        ScalarRec& s = scalars_[f.scalar];
+        s.z = nav::wrap_pi(s.z + f.offset - offset);
+        s.r = std::max(s.r + var - f.var, 1e-12);
+    }
+    return heading_fixes_.size();
 }
 
 void Smoother::output(const nav::NavOutput<double>& out) {

@@ -111,6 +111,15 @@ public:
     // False (nothing recorded) before navigation starts.
     bool checkin(const Vec3& p_ned, const Vec3& sigma_m);
 
+    // The last scalar update the navigator applied was a magnetic heading fix, taken against the
+    // heading offset `offset` with its variance `var` (Navigator::heading_offset() before the fix).
+    void heading_fix(double offset, double var);
+    // Re-refer every heading fix since the last reframe to one offset, the offset filter's estimate
+    // at the end of the mission (docs/algorithms.md#smoother-offset): the offset is a constant, so
+    // its final estimate is its fixed-interval one, while each causal fix used the estimate of its
+    // moment. z += offset_k - offset, r += var - var_k. Before smooth(); returns the fixes moved.
+    std::size_t refer_heading_fixes_to(double offset, double var);
+
     // The backward pass; rows() then holds the smoothed rows. Once.
     void smooth();
     const std::deque<SmoothedRow>& rows() const { return rows_; }
@@ -167,6 +176,11 @@ private:
     std::deque<ScalarRec> scalars_;
     std::deque<ReframeRec> reframes_;
     std::deque<SmoothedRow> rows_;
+    struct HeadingFix {
+        std::size_t scalar;  // index into scalars_
+        double offset, var;  // what the navigator used
+    };
+    std::vector<HeadingFix> heading_fixes_;  // since the last reframe
     Mat15 P0_ = Mat15::Identity();
     bool initialised_ = false, smoothed_ = false;
     std::size_t transitions_ = 0;

@@ -18,17 +18,27 @@ with open(sys.argv[2], 'w') as f:
 PY
 "$B" smooth office.lcm -o constrained.csv --causal-csv causal.csv --checkins checkins.csv 2>/dev/null
 "$B" smooth office.lcm -o navigator.csv --checkins checkins.csv --zupt-heading navigator 2>/dev/null
-for k in causal navigator constrained; do
+# Without check-ins the default is the constrained form too (results.md#smoother-choice): the same
+# track as asking for it. Measured on this walk: landmark mean 1.25 m, against 1.06 causal and
+# 1.09 in the navigator form (worse here; the choice was made on the mall's seeds 6-10).
+"$B" smooth office.lcm -o nocheckin_default.csv 2>/dev/null
+"$B" smooth office.lcm -o nocheckin_constrained.csv --zupt-heading constrained 2>/dev/null
+cmp -s nocheckin_default.csv nocheckin_constrained.csv \
+  || { echo "FAIL: without check-ins the default is not the constrained ZUPT"; exit 1; }
+for k in causal navigator constrained nocheckin_default; do
   "$B" eval --truth office_truth.csv $k.csv -o $k.json >/dev/null 2>&1
 done
 # A bad --zupt-heading is refused by name (exit 2), before any output is written.
 rc=0; "$B" smooth office.lcm -o bad.csv --zupt-heading sideways 2>bad.err || rc=$?
 [ "$rc" = 2 ] && grep -q -- "--zupt-heading must be 'constrained' or 'navigator', got 'sideways'" bad.err && [ ! -e bad.csv ] \
   || { echo "FAIL: --zupt-heading sideways: exit $rc, $(cat bad.err)"; exit 1; }
+rc=0; "$B" smooth office.lcm -o bad.csv --heading-offset later 2>bad.err || rc=$?
+[ "$rc" = 2 ] && grep -q -- "--heading-offset must be 'final' or 'causal', got 'later'" bad.err && [ ! -e bad.csv ] \
+  || { echo "FAIL: --heading-offset later: exit $rc, $(cat bad.err)"; exit 1; }
 rm -f office.lcm ./*.csv
 python3 - <<'PY'
 import json, sys
-r = {k: json.load(open(k + '.json')) for k in ('causal', 'navigator', 'constrained')}
+r = {k: json.load(open(k + '.json')) for k in ('causal', 'navigator', 'constrained', 'nocheckin_default')}
 for k, j in r.items():
     print('%-12s landmark mean %.2f m, max %.2f m, final heading error %+.2f deg'
           % (k, j['landmark_mean_m'], j['landmark_max_m'], j['final_heading_error_deg']))

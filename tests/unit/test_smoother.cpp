@@ -344,6 +344,49 @@ TEST(Smoother, AgreesWithBatchLeastSquaresWithin1mm) { expect_batch_agreement(fa
 // of decode_all.
 TEST(Smoother, ConstrainedAgreesWithBatchLeastSquaresWithin1mm) { expect_batch_agreement(true); }
 
+// The heading fixes re-referred to the final offset (docs/algorithms.md#smoother-offset): each
+// tagged fix's innovation moves by (its offset - the final one), its variance by (final - its
+// offset variance); an untagged scalar (the height aid's) and the fixes before a reframe stay.
+TEST(Smoother, HeadingFixesTakeTheFinalOffsetAndNothingElseMoves) {
+    nav::NavConfig cfg;
+    smooth::Smoother sm(cfg);
+    sm.on_init(Mat15::Identity() * 1e-2);
+    const Mat3 I = Mat3::Identity();
+    const Vec3 g(0, 0, -9.81);
+    Eigen::Matrix<double, 1, 15> yaw = Eigen::Matrix<double, 1, 15>::Zero(), height = yaw;
+    yaw(0, nav::State::att.idx + 2) = 1.0;
+    height(0, nav::State::pos.idx + 2) = 1.0;
+    const Vec15 dx = Vec15::Zero();
+    sm.on_predict(I, g, 0.01);
+    sm.on_scalar_update(yaw, 0.01, 0.04, dx);  // before the reframe: stays
+    sm.heading_fix(0.30, 0.02);
+    sm.on_reframe(I, Vec3::Zero(), Vec3::Zero(), 1e-3);
+    sm.on_scalar_update(yaw, 0.02, 0.05, dx);
+    sm.heading_fix(0.10, 0.01);
+    sm.on_predict(I, g, 0.01);
+    sm.on_scalar_update(height, 0.003, 1e-4, dx);  // not a heading fix
+    EXPECT_THROW(sm.heading_fix(0.0, 0.0), std::logic_error) << "the height aid's update is no heading fix";
+    sm.on_scalar_update(yaw, 3.12, 0.02, dx);      // moved past pi: wrapped
+    sm.heading_fix(0.10, 0.004);
+    EXPECT_EQ(sm.refer_heading_fixes_to(-0.06, 0.001), 2u);
+    std::vector<smooth::LinearEvent> ev;
+    sm.decode_all(ev);
+    std::vector<Vec3> zr;  // (z, r) of every scalar update in order
+    for (const auto& e : ev)
+        if (e.kind == smooth::LinearEvent::Kind::Update && e.rows == 1) zr.push_back(Vec3(e.z[0], e.r[0], 0));
+    ASSERT_EQ(zr.size(), 4u);
+    EXPECT_DOUBLE_EQ(zr[0][0], 0.01);
+    EXPECT_DOUBLE_EQ(zr[0][1], 0.04);
+    EXPECT_NEAR(zr[1][0], 0.02 + 0.10 + 0.06, 1e-15);
+    EXPECT_NEAR(zr[1][1], 0.05 + 0.001 - 0.01, 1e-15);
+    EXPECT_DOUBLE_EQ(zr[2][0], 0.003);
+    EXPECT_DOUBLE_EQ(zr[2][1], 1e-4);
+    EXPECT_NEAR(zr[3][0], 3.12 + 0.16 - 2.0 * nav::kPi, 1e-12);
+    EXPECT_NEAR(zr[3][1], 0.02 + 0.001 - 0.004, 1e-15);
+    smooth::Smoother fresh(cfg);
+    EXPECT_THROW(fresh.heading_fix(0.0, 0.0), std::logic_error) << "a heading fix needs its scalar update";
+}
+
 // The smoothed sigma is never above the causal filter's (it sees the same data and the future),
 // and at the last sample, where both have seen everything, they agree.
 TEST(Smoother, SigmaNotAboveTheCausalOneAndEqualAtTheEnd) {
