@@ -6,6 +6,8 @@ identical to insole replay -o), so both come from one run.
   run_smooth.py ngimu   x-io NGIMU short and long walk, horizontal start-to-end (no check-in)
   run_smooth.py vicon   PyShoe Vicon, median ARMSE of the trials sorted by name, first and second
                         half (14 + 14), smoothed against causal; target: >= 30 % lower on both
+  ... --zupt-heading navigator   the same with the ZUPT in the navigator's form (insole smooth's
+                        option; the default is its own, constrained)
 
 Exit 0 when the targets are met, 1 when not (the figures are printed either way)."""
 import glob
@@ -14,13 +16,15 @@ import sys
 import numpy as np
 from realdata_common import datasets_dir, workdir, insole_bin, run, score, table, REPO, config_args
 
+SMOOTH_ARGS = []  # what main() passes on to insole smooth (--zupt-heading)
+
 
 def smooth(dataset, src, wd):
     stem = os.path.splitext(os.path.basename(src))[0]
     rec = os.path.join(wd, stem + '.lcmlog')
     run([os.path.join(REPO, 'tools', 'import'), '--dataset', dataset, src, '-o', rec, '-q'])
     causal, smoothed = os.path.join(wd, stem + '.causal.csv'), os.path.join(wd, stem + '.smooth.csv')
-    p = run([insole_bin(), 'smooth', rec, '-o', smoothed, '--causal-csv', causal] + config_args())
+    p = run([insole_bin(), 'smooth', rec, '-o', smoothed, '--causal-csv', causal] + config_args() + SMOOTH_ARGS)
     cost = [ln for ln in p.stderr.splitlines() if 'cost:' in ln]
     return rec, causal, smoothed, (cost[-1] if cost else '')
 
@@ -62,6 +66,17 @@ def vicon():
 
 
 if __name__ == '__main__':
-    which = sys.argv[1] if len(sys.argv) > 1 else 'ngimu'
+    args = sys.argv[1:]
+    if '--zupt-heading' in args:
+        i = args.index('--zupt-heading')
+        if i + 1 >= len(args):
+            print('run_smooth.py: --zupt-heading needs a value (constrained or navigator)')
+            sys.exit(2)
+        SMOOTH_ARGS += args[i:i + 2]
+        del args[i:i + 2]
+    which = args[0] if args else 'ngimu'
+    if which not in ('ngimu', 'vicon'):
+        print("run_smooth.py: unknown set '%s' (ngimu or vicon)" % which)
+        sys.exit(2)
     ok = {'ngimu': ngimu, 'vicon': vicon}[which]()
     sys.exit(0 if ok else 1)
